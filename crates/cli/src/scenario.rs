@@ -2,8 +2,10 @@
 
 use crate::vehicle_arg::load_vehicle;
 use anyhow::{bail, Context, Result};
+use odocab_eval::calib::OdometryFit;
+use odocab_eval::filter::Calibration;
 use odocab_eval::sim::{scenario, Scenario, SimSettings, SCENARIOS};
-use odocab_eval::{summarize, Experiment, RunResult, Summary};
+use odocab_eval::{summarize, CalibrationDrive, Experiment, RunResult, Summary};
 use odocab_model::{Vehicle, WheelLaw};
 use serde_json::{json, Map, Value};
 
@@ -28,9 +30,73 @@ pub struct Args {
     /// Wheel speed law: separate (the seed's) or uniform (every wheel at v_F).
     #[arg(long, default_value = "separate")]
     wheel_law: WheelLaw,
+    /// What the estimators are told of the wheel radii: `drive` fits them first to five
+    /// simulated straight50 runs whose ends are surveyed to 5 mm (seeds from 2^40, apart
+    /// from the test runs'); `nominal` keeps the configured radii, as the seed did.
+    #[arg(long, default_value = "drive")]
+    calibration: CalibrationMethod,
     /// Print one JSON document instead of the tables.
     #[arg(long)]
     json: bool,
+}
+
+/// How the estimators' calibration is obtained.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+enum CalibrationMethod {
+    /// The odometry calibration drive: straight runs between surveyed marks.
+    Drive,
+    /// The configured radii, uncalibrated (the seed's setting).
+    Nominal,
+}
+
+/// The estimators' calibration and, for a drive, its fit.
+fn calibrate(
+    args: &Args,
+    vehicle: &Vehicle,
+    settings: &SimSettings,
+) -> Result<(Calibration, Option<OdometryFit>)> {
+    Ok(match args.calibration {
+        CalibrationMethod::Nominal => (Calibration::nominal(vehicle), None),
+        CalibrationMethod::Drive => {
+            let (fit, calibration) =
+                CalibrationDrive::default().calibrate(vehicle, settings, args.wheel_law)?;
+            (calibration, Some(fit))
+        }
+    })
+}
+
+fn calibration_document(fit: Option<&OdometryFit>) -> Value {
+    let drive = CalibrationDrive::default();
+    match fit {
+        None => json!({ "method": "nominal" }),
+        Some(f) => json!({
+            "method": "drive",
+            "scenario": drive.scenario.name,
+            "runs": f.runs,
+            "survey_sigma_m": drive.survey_sigma_m,
+            "scale": f.scale,
+            "scale_sigma": f.scale_sigma(),
+            "differential": f.differential,
+            "differential_sigma": f.differential_sigma(),
+            "along_sigma_m": f.along_sigma_m,
+            "cross_sigma_m": f.cross_sigma_m,
+        }),
+    }
+}
+
+fn calibration_line(fit: Option<&OdometryFit>) -> String {
+    match fit {
+        None => "calibration: nominal wheel radii (uncalibrated, as the seed)".into(),
+        Some(f) => format!(
+            "calibration: radii fitted to {} surveyed {} runs: scale {:+.3} % ± {:.3} %, left/right {:+.3} % ± {:.3} %",
+            f.runs,
+            CalibrationDrive::default().scenario.name,
+            100.0 * f.scale,
+            100.0 * f.scale_sigma(),
+            100.0 * f.differential,
+            100.0 * f.differential_sigma()
+        ),
+    }
 }
 
 fn load_settings(path: Option<&str>) -> Result<SimSettings> {
@@ -53,11 +119,13 @@ pub fn run(args: &Args) -> Result<()> {
     } else {
         vec![scenario(&args.name)?]
     };
+    let (calibration, fit) = calibrate(args, &vehicle, &settings)?;
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
     let mut documents = Vec::new();
     for s in scenarios {
         let experiment = Experiment {
             vehicle: &vehicle,
+            calibration: &calibration,
             settings: &settings,
             law: args.wheel_law,
             scenario: s,
@@ -65,15 +133,19 @@ pub fn run(args: &Args) -> Result<()> {
         let results = experiment.monte_carlo(args.seed, args.runs, threads)?;
         let summary = summarize(&results);
         if !args.json {
+            if documents.is_empty() {
+                println!("{}\n", calibration_line(fit.as_ref()));
+            }
             print_tables(&vehicle, args, s, &results, &summary);
         }
         documents.push(document(&vehicle, args, s, &results, &summary));
     }
     if args.json {
-        let out = match documents.len() {
+        let mut out = match documents.len() {
             1 => documents.remove(0),
             _ => json!({ "scenarios": documents }),
         };
+        out["calibration"] = calibration_document(fit.as_ref());
         println!("{}", serde_json::to_string_pretty(&out)?);
     }
     Ok(())

@@ -62,6 +62,15 @@ fn json_document_has_the_issue_fields() {
             "{name}"
         );
     }
+    // The radii were fitted first; what the fit found is in the document.
+    let cal = &doc["calibration"];
+    assert_eq!(cal["method"], "drive");
+    assert_eq!(cal["scenario"], "straight50");
+    let (scale, sigma) = (
+        cal["scale"].as_f64().expect("scale"),
+        cal["scale_sigma"].as_f64().expect("σ"),
+    );
+    assert!((-0.003..-0.001).contains(&scale) && sigma < 2e-4, "{cal}");
     // Same seed, same document.
     let again = odocab(&[
         "scenario",
@@ -73,6 +82,44 @@ fn json_document_has_the_issue_fields() {
         "--json",
     ]);
     assert_eq!(out.stdout, again.stdout);
+}
+
+#[test]
+fn nominal_calibration_is_the_seed_setting_and_says_so() {
+    let out = odocab(&[
+        "scenario",
+        "straight50",
+        "--runs",
+        "3",
+        "--calibration",
+        "nominal",
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let doc: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON document");
+    assert_eq!(
+        doc["calibration"],
+        serde_json::json!({ "method": "nominal" })
+    );
+    // The uncalibrated radii over-count: the seed's 8 cm along 50 m (digest §8).
+    let x = doc["estimators"]["odometry"]["end_error"]["x_m"]
+        .as_f64()
+        .expect("x");
+    assert!((0.04..0.12).contains(&x), "{x}");
+    let table = odocab(&["scenario", "straight50", "--runs", "1"]);
+    let text = String::from_utf8_lossy(&table.stdout);
+    assert!(
+        text.starts_with("calibration: radii fitted to 5 surveyed straight50 runs"),
+        "{text}"
+    );
+    fails_with_one_line(
+        &["scenario", "straight50", "--calibration", "guess"],
+        "guess",
+    );
 }
 
 #[test]

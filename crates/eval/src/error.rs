@@ -1,5 +1,6 @@
 //! The one error type of `odocab-eval`.
 
+use odocab_calib::CalibError;
 use odocab_filter::FilterError;
 use odocab_sim::SimError;
 use thiserror::Error;
@@ -13,6 +14,9 @@ pub enum EvalError {
     /// An estimator refused a frame or could not be built.
     #[error("estimator: {0}")]
     Filter(#[from] FilterError),
+    /// The odometry calibration failed.
+    #[error("odometry calibration: {0}")]
+    Calib(#[from] CalibError),
     /// A Monte-Carlo run of no runs.
     #[error("the number of runs must be at least 1")]
     NoRuns,

@@ -2,9 +2,12 @@
 //!
 //! How well the estimators do against the simulator's ground truth:
 //!
+//! - [`calibration_drive`]: the odometry calibration a lab makes before its test
+//!   runs (straight runs between surveyed marks), on the simulated vehicle.
 //! - [`registry`]: every estimator, each behind `odocab_filter::Estimator`; adding one
 //!   is one line.
-//! - [`runner`]: an [`Experiment`] (vehicle, simulator settings, wheel law, scenario)
+//! - [`runner`]: an [`Experiment`] (vehicle, simulator settings, wheel law, scenario,
+//!   the estimators' calibration)
 //!   run once, observed frame by frame, or Monte-Carlo over seeds on a few threads with
 //!   results independent of the thread count.
 //! - [`end_error`]: the seed's measure, estimate minus truth at the end of a run.
@@ -12,8 +15,9 @@
 //!   the NEES mean over runs against its chi-square bounds.
 //! - [`stats`] and [`report`]: medians and 95th percentiles over runs.
 //!
-//! `sim` and `filter` re-export the crates this one builds on, for the binary.
+//! `sim`, `filter` and `calib` re-export the crates this one builds on, for the binary.
 
+pub mod calibration_drive;
 pub mod end_error;
 pub mod error;
 pub mod metrics;
@@ -22,9 +26,11 @@ pub mod report;
 pub mod runner;
 pub mod stats;
 
+pub use calibration_drive::CalibrationDrive;
 pub use end_error::EndError;
 pub use error::{EvalError, Result};
 pub use metrics::{NeesSummary, RunMetrics};
+pub use odocab_calib as calib;
 pub use odocab_filter as filter;
 pub use odocab_sim as sim;
 pub use report::{summarize, EstimatorSummary, Summary};

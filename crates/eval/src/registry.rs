@@ -17,18 +17,17 @@ const ORACLE_BIAS_SIGMA_DEG_S: f64 = 0.01;
 /// bumps and the tyres' slip, 0.05 %.
 const ORACLE_SCALE_SIGMA: f64 = 5e-4;
 
-/// A fresh instance of every estimator for `vehicle` on `sim`'s run, starting at its true
-/// start pose (each run gets its own; the vector is built once per run, outside the
-/// 500 Hz loop).
-pub fn estimators(vehicle: &Vehicle, sim: &Simulator) -> Result<Vec<Box<dyn Estimator>>> {
+/// A fresh instance of every estimator on `sim`'s run, all given `calibration` (but
+/// `ekf-oracle`, given the truth), starting at the run's true start pose (each run gets
+/// its own; the vector is built once per run, outside the 500 Hz loop).
+pub fn estimators(calibration: &Calibration, sim: &Simulator) -> Result<Vec<Box<dyn Estimator>>> {
     let start = sim.truth().pose;
-    let nominal = Calibration::nominal(vehicle);
-    let oracle = oracle_calibration(vehicle, sim)?;
+    let oracle = oracle_calibration(sim.vehicle(), sim)?;
     Ok(vec![
-        Box::new(OdometryEstimator::new(vehicle, start)?),
-        Box::new(SeedEkf::new(&nominal, start)?),
-        Box::new(ModelEkf::new(&nominal, start)?),
-        Box::new(GyroEkf::new(&nominal, start)?),
+        Box::new(OdometryEstimator::new(&calibration.vehicle, start)?),
+        Box::new(SeedEkf::new(calibration, start)?),
+        Box::new(ModelEkf::new(calibration, start)?),
+        Box::new(GyroEkf::new(calibration, start)?),
         Box::new(GyroEkf::new(&oracle, start)?.named("ekf-oracle")),
     ])
 }
@@ -53,7 +52,7 @@ pub fn oracle_calibration(vehicle: &Vehicle, sim: &Simulator) -> Result<Calibrat
 /// The names of the estimators, in table order.
 pub fn names(vehicle: &Vehicle) -> Result<Vec<&'static str>> {
     let sim = Simulator::new(vehicle, &SimSettings::default(), WheelLaw::Separate, 0)?;
-    Ok(estimators(vehicle, &sim)?
+    Ok(estimators(&Calibration::nominal(vehicle), &sim)?
         .iter()
         .map(|e| e.name())
         .collect())

@@ -4,15 +4,19 @@ use crate::end_error::EndError;
 use crate::error::{EvalError, Result};
 use crate::metrics::{RunMetrics, Track};
 use crate::registry::estimators;
-use odocab_filter::Estimator;
+use odocab_filter::{Calibration, Estimator};
 use odocab_model::{Pose2, Vehicle, WheelLaw};
 use odocab_sim::{Scenario, Script, SimSettings, Simulator, Truth};
 
-/// What to run: a vehicle, the simulator's settings, a wheel law, a scenario.
+/// What to run: a vehicle, the simulator's settings, a wheel law, a scenario, and what
+/// the estimators are told of the vehicle.
 #[derive(Clone, Copy, Debug)]
 pub struct Experiment<'a> {
-    /// The vehicle (what the estimators and the wheel law believe).
+    /// The vehicle as designed (what the wheel law commands).
     pub vehicle: &'a Vehicle,
+    /// What the estimators believe: [`Calibration::nominal`] (the seed's uncalibrated
+    /// vehicle) or the result of a [`CalibrationDrive`](crate::CalibrationDrive).
+    pub calibration: &'a Calibration,
     /// The simulator's settings (what the vehicle really is).
     pub settings: &'a SimSettings,
     /// The wheel speed law the vehicle drives with.
@@ -59,7 +63,7 @@ impl Experiment<'_> {
         F: FnMut(&Truth, &[Box<dyn Estimator>]),
     {
         let mut sim = Simulator::new(self.vehicle, self.settings, self.law, seed)?;
-        let mut estimators = estimators(self.vehicle, &sim)?;
+        let mut estimators = estimators(self.calibration, &sim)?;
         let mut tracks = vec![Track::default(); estimators.len()];
         let record = |tracks: &mut [Track], truth: &Truth, estimators: &[Box<dyn Estimator>]| {
             for (t, e) in tracks.iter_mut().zip(estimators) {

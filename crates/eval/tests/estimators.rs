@@ -4,15 +4,35 @@
 //! the seed's odometry again, `ekf` consistent and no worse than odometry on every
 //! scenario, the oracle in the table.
 
+use odocab_eval::filter::Calibration;
 use odocab_eval::sim::{scenario, SimSettings, SCENARIOS};
-use odocab_eval::{summarize, EstimatorSummary, Experiment, Summary};
+use odocab_eval::{summarize, CalibrationDrive, EstimatorSummary, Experiment, Summary};
 use odocab_model::{Vehicle, WheelLaw};
+use std::sync::OnceLock;
+
+/// The default calibration (`odocab scenario`'s): the radii fitted to the calibration
+/// drive, made once for every test of this file.
+fn calibration() -> &'static Calibration {
+    static CALIBRATION: OnceLock<Calibration> = OnceLock::new();
+    CALIBRATION.get_or_init(|| {
+        let drive = CalibrationDrive::default();
+        let (_, calibration) = drive
+            .calibrate(
+                &Vehicle::cycab(),
+                &SimSettings::default(),
+                WheelLaw::Separate,
+            )
+            .expect("calibration drive");
+        calibration
+    })
+}
 
 fn summary(name: &str, runs: usize) -> Summary {
     let vehicle = Vehicle::cycab();
     let settings = SimSettings::default();
     let experiment = Experiment {
         vehicle: &vehicle,
+        calibration: calibration(),
         settings: &settings,
         law: WheelLaw::Separate,
         scenario: scenario(name).expect("scenario"),
@@ -79,13 +99,19 @@ fn straight50_ekf_no_worse_than_odometry() {
 }
 
 /// On every scenario, `ekf`'s mean NEES lies inside its 95 % bounds (which for 6 runs
-/// are [1.37, 5.25]; the 50-run means of docs/estimation.md are 2.44 to 3.34) and its
-/// end errors are no worse than odometry's.
+/// are [1.37, 5.25]; the 50-run means of docs/estimation.md are 2.50 to 3.43), its end
+/// errors are no worse than odometry's, and its end position within ×1.5 of the
+/// oracle's (50-run ratios: 0.9 to 1.3).
 #[test]
-fn ekf_consistent_and_no_worse_than_odometry_on_every_scenario() {
+fn ekf_consistent_no_worse_than_odometry_and_near_the_oracle_on_every_scenario() {
     for sc in SCENARIOS {
         let s = summary(sc.name, 6);
-        let (odo, ekf) = (get(&s, "odometry"), get(&s, "ekf"));
+        let (odo, ekf, oracle) = (get(&s, "odometry"), get(&s, "ekf"), get(&s, "ekf-oracle"));
+        assert!(
+            ekf.position_m.median <= 1.5 * oracle.position_m.median,
+            "{}: {ekf:?} {oracle:?}",
+            sc.name
+        );
         let nees = ekf.nees.expect("ekf has a covariance");
         assert!(nees.consistent(), "{}: {nees:?}", sc.name);
         assert!(

@@ -1,6 +1,7 @@
 //! The runner: results independent of the thread count; the seed's odometry exact on
 //! a vehicle it fits, up to quantization.
 
+use odocab_eval::filter::Calibration;
 use odocab_eval::sim::{scenario, SimSettings};
 use odocab_eval::{EvalError, Experiment};
 use odocab_model::{Vehicle, WheelLaw};
@@ -35,8 +36,10 @@ wheels = ["fl", "fr", "rl", "rr"]
 fn monte_carlo_is_the_same_on_one_thread_or_three() {
     let vehicle = Vehicle::cycab();
     let settings = SimSettings::default();
+    let nominal = Calibration::nominal(&vehicle);
     let experiment = Experiment {
         vehicle: &vehicle,
+        calibration: &nominal,
         settings: &settings,
         law: WheelLaw::Separate,
         scenario: scenario("umbmark-cw").expect("scenario"),
@@ -54,8 +57,10 @@ fn monte_carlo_is_the_same_on_one_thread_or_three() {
 fn ideal_linkage_and_separate_speeds_leave_only_quantization() {
     let vehicle = front_steered_ideal();
     let settings = SimSettings::quiet();
+    let nominal = Calibration::nominal(&vehicle);
     let experiment = Experiment {
         vehicle: &vehicle,
+        calibration: &nominal,
         settings: &settings,
         law: WheelLaw::Separate,
         scenario: scenario("circles50").expect("scenario"),

@@ -5,7 +5,8 @@
 //! vehicle gives ([`SensorFrame`](odocab_model::SensorFrame), the drive command in force)
 //! plus a calibration; never a simulator's truth.
 //!
-//! - [`odometry`]: `odometry`, the seed's rear-encoder odometry (digest §6).
+//! - [`odometry`]: `odometry`, the seed's rear-encoder odometry (digest §6), and
+//!   [`WheelDeadReckoning`] on every encoder (what the odometry calibration replays).
 //! - [`seed_ekf`]: `seed-ekf`, the seed's filter exactly as written (digest §7), flaw
 //!   included: the gyro corrects a rate that nothing couples to the heading.
 //! - [`model_ekf`]: `model-ekf`, the seed's second design: kinematic-model prediction
@@ -49,5 +50,5 @@ pub use gyro_ekf::{EkfDiagnostics, EkfSettings, GyroEkf};
 pub use linearized::Linearized;
 pub use measurement::{wrapped_difference, LinearMeasurement, Measurement};
 pub use model_ekf::{ModelEkf, ModelNoise};
-pub use odometry::OdometryEstimator;
+pub use odometry::{OdometryEstimator, WheelDeadReckoning};
 pub use seed_ekf::{SeedEkf, SeedNoise};

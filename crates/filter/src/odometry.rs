@@ -1,11 +1,13 @@
-//! `odometry`: the seed's rear-encoder odometry (digest §6) as an estimator: wrapping
-//! counters unwrapped, the differential formula with β = −kφ, midpoint integration.
+//! Dead reckoning as estimators. `odometry`: the seed's rear-encoder odometry (digest
+//! §6): wrapping counters unwrapped, the differential formula with β = −kφ, midpoint
+//! integration. [`WheelDeadReckoning`]: every encoder, least squares with the linkage's
+//! steering angles, exact arcs; what the odometry calibration replays.
 
 use crate::error::FilterError;
 use crate::estimator::{Estimate, Estimator};
-use crate::input::{elapsed, RearReader};
+use crate::input::{elapsed, RearReader, WheelReader};
 use odocab_model::odometry::integrate;
-use odocab_model::{DriveCommand, Integration, Pose2, SensorFrame, Time, Vehicle};
+use odocab_model::{DriveCommand, Integration, Pose2, SensorFrame, Time, Vehicle, WheelOdometry};
 
 /// The seed's odometry on the two rear encoders.
 #[derive(Clone, Debug)]
@@ -36,6 +38,54 @@ impl Estimator for OdometryEstimator {
         let (reader, increment) = self.reader.read(frame)?;
         if let Some(inc) = increment {
             self.pose = integrate(self.pose, inc, Integration::Midpoint);
+        }
+        self.reader = reader;
+        self.time = Some(frame.time);
+        Ok(())
+    }
+
+    fn estimate(&self) -> Estimate {
+        Estimate {
+            time: self.time.unwrap_or(Time::ZERO),
+            pose: self.pose,
+            covariance: None,
+        }
+    }
+}
+
+/// Dead reckoning on every encoder ([`WheelOdometry`]) integrated along exact arcs.
+#[derive(Clone, Debug)]
+pub struct WheelDeadReckoning {
+    vehicle: Vehicle,
+    odometry: WheelOdometry,
+    reader: WheelReader,
+    time: Option<Time>,
+    pose: Pose2,
+}
+
+impl WheelDeadReckoning {
+    /// Dead reckoning for `vehicle`, starting at `start`.
+    pub fn new(vehicle: &Vehicle, start: Pose2) -> Result<WheelDeadReckoning, FilterError> {
+        Ok(WheelDeadReckoning {
+            vehicle: vehicle.clone(),
+            odometry: WheelOdometry::new(vehicle),
+            reader: WheelReader::new(vehicle)?,
+            time: None,
+            pose: start,
+        })
+    }
+}
+
+impl Estimator for WheelDeadReckoning {
+    fn name(&self) -> &'static str {
+        "wheel-odometry"
+    }
+
+    fn update(&mut self, frame: &SensorFrame, _command: &DriveCommand) -> Result<(), FilterError> {
+        elapsed(self.time, frame.time)?;
+        let (reader, step) = self.reader.read(&self.vehicle, &self.odometry, frame)?;
+        if let Some(wheels) = step.increment {
+            self.pose = integrate(self.pose, wheels.increment, Integration::ExactArc);
         }
         self.reader = reader;
         self.time = Some(frame.time);

@@ -7,8 +7,8 @@ mod common;
 use common::{drive, seg, straight, Drive};
 use nalgebra::Vector3;
 use odocab_filter::{
-    chi_square_quantile, Calibration, Estimator, FilterError, GyroEkf, ModelEkf, ModelNoise,
-    OdometryEstimator, SeedEkf,
+    chi_square_quantile, Calibration, EkfSettings, Estimator, FilterError, GyroEkf, ModelEkf,
+    ModelNoise, OdometryEstimator, SeedEkf,
 };
 use odocab_model::geometry::{EncoderSpec, VehicleParams};
 use odocab_model::{Pose2, SensorFrame, Traction, Vehicle, VehicleKind, WheelId};
@@ -19,6 +19,16 @@ fn run(e: &mut dyn Estimator, d: &Drive) -> Pose2 {
     }
     let truth = d.truth.last().copied().unwrap_or_default();
     e.estimate().pose.error_to(truth)
+}
+
+/// `ekf` on the synthetic frames, which are kinematic (tyres that need no side force):
+/// its side-slip model told so by a massless vehicle.
+fn rigid_ekf(cal: &Calibration) -> GyroEkf {
+    let settings = EkfSettings {
+        mass_kg: 0.0,
+        ..EkfSettings::default()
+    };
+    GyroEkf::with_settings(cal, Pose2::default(), settings).expect("valid")
 }
 
 fn all(vehicle: &Vehicle) -> Vec<Box<dyn Estimator>> {
@@ -33,7 +43,7 @@ fn all(vehicle: &Vehicle) -> Vec<Box<dyn Estimator>> {
         Box::new(SeedEkf::new(&cal, start).expect("valid")),
         // The synthetic vehicle follows its command at once: no servo lag to model.
         Box::new(ModelEkf::with_noise(&cal, start, instant).expect("valid")),
-        Box::new(GyroEkf::new(&cal, start).expect("valid")),
+        Box::new(rigid_ekf(&cal)),
     ]
 }
 
@@ -158,7 +168,7 @@ fn turn_with_fault(fault: common::Fault, speed: f64, phi: f64) -> (GyroEkf, Pose
         seg(1.0, 0.0, 0.0),
     ];
     let d = drive(&cycab, &segments, 0.2f64.to_radians(), Some(fault));
-    let mut ekf = GyroEkf::new(&Calibration::nominal(&cycab), Pose2::default()).expect("valid");
+    let mut ekf = rigid_ekf(&Calibration::nominal(&cycab));
     let err = run(&mut ekf, &d);
     (ekf, err)
 }
@@ -217,7 +227,7 @@ fn gyro_bias_is_learnt_at_standstill_and_the_heading_held() {
     let cycab = Vehicle::cycab();
     let bias = 0.3f64.to_radians();
     let d = drive(&cycab, &[seg(5.0, 0.0, 0.0)], bias, None);
-    let mut ekf = GyroEkf::new(&Calibration::nominal(&cycab), Pose2::default()).expect("valid");
+    let mut ekf = rigid_ekf(&Calibration::nominal(&cycab));
     let err = run(&mut ekf, &d);
     let learnt = ekf.belief().x()[odocab_filter::gyro_ekf::BIAS];
     assert!(

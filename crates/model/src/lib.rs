@@ -26,6 +26,7 @@ pub mod kinematics;
 pub mod odometry;
 pub mod pose;
 pub mod sensors;
+pub mod slip;
 pub mod time;
 pub mod wheel_law;
 

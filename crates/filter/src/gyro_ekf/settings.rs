@@ -18,11 +18,22 @@ pub struct EkfSettings {
     /// Cross-track position noise (tyre side slip, steering sensor offset), m²/m.
     pub q_cross: f64,
     /// Position noise in turns, along and across, per radian of turn and per rad⁸ of R's
-    /// travel angle β: R's true motion leaves the model's (speed and direction β = −kφ)
-    /// when the tyres of a linkage that misses the Jeantaud condition scrub, little at
-    /// moderate steering and steeply more near full lock (an empirical eighth power,
-    /// fitted to UMBmark's corners; docs/estimation.md), m²/rad⁹.
+    /// travel angle β: what is left of the scrub of a linkage that misses the Jeantaud
+    /// condition once its steady slide is modelled, steeply more near full lock (an
+    /// empirical eighth power, fitted to UMBmark's corners; docs/estimation.md), m²/rad⁹.
     pub q_turn: f64,
+    /// Mass of the vehicle, kg (seed: 300 kg with batteries): with the tyres' cornering
+    /// stiffness it sets how far R's direction of travel leaves β in a turn
+    /// ([`steady_slide`](odocab_model::slip::steady_slide)).
+    pub mass_kg: f64,
+    /// Cornering stiffness of one tyre, N/rad (a tyre's data: about 12 times its
+    /// static load per radian, 9000 N/rad under the Cycab's 75 kg).
+    pub cornering_n_per_rad: f64,
+    /// Relative uncertainty of that slide (load transfer, tyre pressure, ground).
+    pub slide_uncertainty: f64,
+    /// Length over which the slide's error stays the same, m: the cross-track noise is
+    /// (σ·slide)²·L·|Δs|.
+    pub slide_length_m: f64,
     /// Odometry speed noise from wheel slip, relative to the speed.
     pub slip_rel: f64,
     /// Odometry yaw noise from differential slip, rad²/m.
@@ -58,9 +69,13 @@ impl Default for EkfSettings {
             bias_walk_rad_s_sqrt_s: 0.005f64.to_radians(),
             saturation_margin_rad_s: 2f64.to_radians(),
             q_speed: 0.5,
-            q_along: 1e-6,
-            q_cross: 4e-6,
-            q_turn: 1.0,
+            q_along: 2e-7,
+            q_cross: 5e-7,
+            q_turn: 0.04,
+            mass_kg: 300.0,
+            cornering_n_per_rad: 9000.0,
+            slide_uncertainty: 0.07,
+            slide_length_m: 3.0,
             slip_rel: 0.005,
             q_yaw_per_m: 1e-5,
             scrub_rel: 0.02,

@@ -7,6 +7,7 @@ use crate::input::WheelStep;
 use crate::linearized::Linearized;
 use nalgebra::{SMatrix, SVector, Vector1};
 use odocab_model::odometry::{integrate, jacobians};
+use odocab_model::slip::steady_slide;
 use odocab_model::{Increment, Integration, Pose2, SensorFrame};
 
 /// Where this frame's heading change comes from.
@@ -67,7 +68,7 @@ impl GyroEkf {
             (false, None, None) => Heading::Blind,
         };
         let beta = odo.map_or_else(|| self.vehicle.axle_angles(step.steer).1, |o| o.beta);
-        self.predict(heading, beta, dt)?;
+        self.predict(heading, beta, step.steer, dt)?;
         let d = &mut self.diagnostics;
         match heading {
             Heading::Still => d.still_frames += 1,
@@ -97,7 +98,13 @@ impl GyroEkf {
         Ok(())
     }
 
-    fn predict(&mut self, heading: Heading, beta: f64, dt: f64) -> Result<(), FilterError> {
+    fn predict(
+        &mut self,
+        heading: Heading,
+        beta: f64,
+        phi: f64,
+        dt: f64,
+    ) -> Result<(), FilterError> {
         let s = &self.settings;
         let x = *self.filter.state().x();
         // (Δθ, its variance, ∂Δθ/∂b, ∂Δθ/∂c)
@@ -126,7 +133,25 @@ impl GyroEkf {
         } else {
             0.0
         };
-        let inc = Increment { ds, dtheta, beta };
+        // The tyres' side slip in a turn (scrub of the linkage, centripetal force).
+        let slide = if moving && dt > 0.0 {
+            let (vx, omega) = (ds * beta.cos() / dt, dtheta / dt);
+            steady_slide(
+                &self.vehicle,
+                phi,
+                vx,
+                omega,
+                s.mass_kg,
+                s.cornering_n_per_rad,
+            )
+        } else {
+            0.0
+        };
+        let inc = Increment {
+            ds,
+            dtheta,
+            beta: beta + slide,
+        };
         let pose = Pose2::new(x[X], x[Y], x[THETA]);
         let next = integrate(pose, inc, Integration::ExactArc);
         let (wrt_pose, wrt_inc) = jacobians(pose, inc, Integration::ExactArc);
@@ -146,7 +171,9 @@ impl GyroEkf {
         let mut q = SMatrix::<f64, STATES, STATES>::zeros();
         let (sin, cos) = (pose.theta + beta + dtheta / 2.0).sin_cos();
         let scrub = s.q_turn * dtheta.abs() * beta.powi(8);
-        let (qa, qc) = (s.q_along * ds.abs() + scrub, s.q_cross * ds.abs() + scrub);
+        let side_slip = (s.slide_uncertainty * slide).powi(2) * s.slide_length_m;
+        let qa = s.q_along * ds.abs() + scrub;
+        let qc = (s.q_cross + side_slip) * ds.abs() + scrub;
         q[(X, X)] = qa * cos * cos + qc * sin * sin;
         q[(Y, Y)] = qa * sin * sin + qc * cos * cos;
         q[(X, Y)] = (qa - qc) * sin * cos;

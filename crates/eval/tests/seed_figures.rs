@@ -3,6 +3,7 @@
 //! clearly worse on circles50. Fixed seeds, so the figures are exact and never flake;
 //! `odocab scenario straight50` / `circles50` print the same numbers.
 
+use odocab_eval::filter::Calibration;
 use odocab_eval::sim::{scenario, SimSettings};
 use odocab_eval::{summarize, EstimatorSummary, Experiment};
 use odocab_model::{Vehicle, WheelLaw};
@@ -10,8 +11,10 @@ use odocab_model::{Vehicle, WheelLaw};
 fn odometry(name: &str, law: WheelLaw) -> EstimatorSummary {
     let vehicle = Vehicle::cycab();
     let settings = SimSettings::default();
+    let nominal = Calibration::nominal(&vehicle);
     let experiment = Experiment {
         vehicle: &vehicle,
+        calibration: &nominal,
         settings: &settings,
         law,
         scenario: scenario(name).expect("scenario"),
