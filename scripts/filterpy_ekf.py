@@ -39,9 +39,37 @@ def integrate_arc(x, y, th, ds, dth, beta):
     return pose, wrt_pose, wrt_inc
 
 
+CRAWL = 0.05
+
+
+def slide(k, wheels, trig, beta, vx, omega):
+    """odocab_model::slip::SlideModel::slide: R's slide off beta in a steady turn."""
+    stiffness = k["cornering"]
+    if abs(vx) < CRAWL or not stiffness > 0.0:
+        return 0.0
+    centripetal = k["mass"] * vx * omega / stiffness
+    terms = [(s, c, vx - y * omega, x * omega) for (x, y), (s, c) in zip(wheels, trig)]
+    vy = vx * math.tan(beta)
+    for _ in range(2):
+        balance, slope = centripetal, 0.0
+        for s, c, u, xw in terms:
+            v = vy + xw
+            lon = c * u + s * v
+            lat = -s * u + c * v
+            if abs(lon) < CRAWL:
+                continue
+            balance += math.atan(lat / abs(lon)) * c
+            slope += c * (c * abs(lon) - lat * math.copysign(1.0, lon) * s) / (lon * lon + lat * lat)
+        if slope == 0.0:
+            return 0.0
+        vy -= balance / slope
+    return math.atan(vy / vx) - beta
+
+
 class Model:
     def __init__(self, k):
         self.k = k
+        self.wheels = [(k[f"x{i}"], k[f"y{i}"]) for i in range(4) if f"x{i}" in k]
         self.ekf = ExtendedKalmanFilter(dim_x=8, dim_z=1)
         self.ekf.x = np.zeros((8, 1))
         p = np.zeros(8)
@@ -73,7 +101,7 @@ class Model:
         )
         return True
 
-    def predict(self, heading, beta, dt):
+    def predict(self, heading, beta, trig, dt):
         k, e = self.k, self.ekf
         x = e.x[:, 0]
         if heading[0] == "still":
@@ -90,7 +118,8 @@ class Model:
         moving = heading[0] != "still"
         true_scale = 1.0 / (1.0 + x[K])
         ds = x[V] * dt * true_scale if moving else 0.0
-        pose, wrt_pose, wrt_inc = integrate_arc(x[X], x[Y], x[TH], ds, dth, beta)
+        sl = slide(k, self.wheels, trig, beta, ds * math.cos(beta) / dt, dth / dt) if moving and dt > 0 else 0.0
+        pose, wrt_pose, wrt_inc = integrate_arc(x[X], x[Y], x[TH], ds, dth, beta + sl)
         F = np.eye(8)
         F[0:3, 0:3] = wrt_pose
         turn = wrt_inc[:, 1]
@@ -103,7 +132,8 @@ class Model:
         a = x[TH] + beta + dth / 2.0
         s, c = math.sin(a), math.cos(a)
         scrub = k["q_turn"] * abs(dth) * beta**8
-        qa, qc = k["q_along"] * abs(ds) + scrub, k["q_cross"] * abs(ds) + scrub
+        side = (k["slide_uncertainty"] * sl) ** 2 * k["slide_length"]
+        qa, qc = k["q_along"] * abs(ds) + scrub, (k["q_cross"] + side) * abs(ds) + scrub
         Q[0, 0] = qa * c * c + qc * s * s
         Q[1, 1] = qa * s * s + qc * c * c
         Q[0, 1] = Q[1, 0] = (qa - qc) * s * c
@@ -116,18 +146,18 @@ class Model:
         e.F, e.Q = F, Q
         e.predict()
 
-    def frame(self, t, has_odo, ds, dth, beta, volts, quiet):
+    def frame(self, t, has_odo, ds, dth, beta, volts, quiet, trig):
         k = self.k
         # As Rust computes it: whole nanoseconds times 1e-9.
         dt = 0.0 if self.t is None else round((t - self.t) * 1e9) * 1e-9
         rate = (volts - k["v0"]) / k["scale"]
         rate = rate if math.isfinite(rate) and abs(rate) <= k["linear"] - k["margin"] else None
         if dt > 0.0:
-            self.step(has_odo, ds, dth, beta, rate, quiet, dt)
+            self.step(has_odo, ds, dth, beta, rate, quiet, trig, dt)
         self.last_rate = rate
         self.t = t
 
-    def step(self, has_odo, ds, dth, beta, rate, quiet, dt):
+    def step(self, has_odo, ds, dth, beta, rate, quiet, trig, dt):
         k = self.k
         still = quiet >= k["still_frames"]
         if rate is not None and self.last_rate is not None:
@@ -142,7 +172,7 @@ class Model:
             heading = ("odo", dth, ds)
         else:
             heading = ("blind",)
-        self.predict(heading, beta, dt)
+        self.predict(heading, beta, trig, dt)
         x = self.ekf.x[:, 0]
         if still:
             self.window = [0.0, 0.0, 0.0, 0.0, 0]
@@ -185,7 +215,10 @@ def main():
         f.readline()
         rows = [line.split(",") for line in f]
     frames = [
-        (float(r[0]), int(r[1]), float(r[2]), float(r[3]), float(r[4]), float(r[5]), int(r[6]))
+        (
+            float(r[0]), int(r[1]), float(r[2]), float(r[3]), float(r[4]), float(r[5]), int(r[6]),
+            [(float(r[i]), float(r[i + 1])) for i in range(7, len(r), 2)],
+        )
         for r in rows
     ]
     m = Model(consts)

@@ -49,8 +49,9 @@ pub struct OdometryFit {
     pub covariance: Matrix2<f64>,
     /// Number of runs fitted.
     pub runs: usize,
-    /// Scatter of the runs' end positions along their start heading after the fit, m
-    /// (the survey's σ at least): what weighs the along-track residuals.
+    /// Scatter of the runs' end positions along their start heading, m (the survey's σ
+    /// at least): the weight of the along-track residuals in the final fit and its
+    /// covariance.
     pub along_sigma_m: f64,
     /// The same across the start heading, m (the runs' heading drift shows here).
     pub cross_sigma_m: f64,
@@ -78,9 +79,11 @@ pub fn fit_odometry(
     let mut sigmas = [survey_sigma_m; 2];
     let mut p = Vector2::zeros();
     let mut normal = Matrix2::zeros();
-    for _ in 0..REWEIGHTINGS {
+    for pass in 0..REWEIGHTINGS {
+        if pass > 0 {
+            sigmas = scatter(&end_residuals(nominal, runs, p)?, survey_sigma_m);
+        }
         (p, normal) = gauss_newton(nominal, runs, p, sigmas)?;
-        sigmas = scatter(&end_residuals(nominal, runs, p)?, survey_sigma_m);
     }
     Ok(OdometryFit {
         scale: p[0],

@@ -49,24 +49,23 @@ enum CalibrationMethod {
     Nominal,
 }
 
-/// The estimators' calibration and, for a drive, its fit.
+/// The estimators' calibration and, for `drive`, its fit.
 fn calibrate(
     args: &Args,
+    drive: &CalibrationDrive,
     vehicle: &Vehicle,
     settings: &SimSettings,
 ) -> Result<(Calibration, Option<OdometryFit>)> {
     Ok(match args.calibration {
         CalibrationMethod::Nominal => (Calibration::nominal(vehicle), None),
         CalibrationMethod::Drive => {
-            let (fit, calibration) =
-                CalibrationDrive::default().calibrate(vehicle, settings, args.wheel_law)?;
+            let (fit, calibration) = drive.calibrate(vehicle, settings, args.wheel_law)?;
             (calibration, Some(fit))
         }
     })
 }
 
-fn calibration_document(fit: Option<&OdometryFit>) -> Value {
-    let drive = CalibrationDrive::default();
+fn calibration_document(drive: &CalibrationDrive, fit: Option<&OdometryFit>) -> Value {
     match fit {
         None => json!({ "method": "nominal" }),
         Some(f) => json!({
@@ -84,13 +83,13 @@ fn calibration_document(fit: Option<&OdometryFit>) -> Value {
     }
 }
 
-fn calibration_line(fit: Option<&OdometryFit>) -> String {
+fn calibration_line(drive: &CalibrationDrive, fit: Option<&OdometryFit>) -> String {
     match fit {
         None => "calibration: nominal wheel radii (uncalibrated, as the seed)".into(),
         Some(f) => format!(
             "calibration: radii fitted to {} surveyed {} runs: scale {:+.3} % ± {:.3} %, left/right {:+.3} % ± {:.3} %",
             f.runs,
-            CalibrationDrive::default().scenario.name,
+            drive.scenario.name,
             100.0 * f.scale,
             100.0 * f.scale_sigma(),
             100.0 * f.differential,
@@ -119,7 +118,8 @@ pub fn run(args: &Args) -> Result<()> {
     } else {
         vec![scenario(&args.name)?]
     };
-    let (calibration, fit) = calibrate(args, &vehicle, &settings)?;
+    let drive = CalibrationDrive::default();
+    let (calibration, fit) = calibrate(args, &drive, &vehicle, &settings)?;
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
     let mut documents = Vec::new();
     for s in scenarios {
@@ -134,7 +134,7 @@ pub fn run(args: &Args) -> Result<()> {
         let summary = summarize(&results);
         if !args.json {
             if documents.is_empty() {
-                println!("{}\n", calibration_line(fit.as_ref()));
+                println!("{}\n", calibration_line(&drive, fit.as_ref()));
             }
             print_tables(&vehicle, args, s, &results, &summary);
         }
@@ -145,7 +145,7 @@ pub fn run(args: &Args) -> Result<()> {
             1 => documents.remove(0),
             _ => json!({ "scenarios": documents }),
         };
-        out["calibration"] = calibration_document(fit.as_ref());
+        out["calibration"] = calibration_document(&drive, fit.as_ref());
         println!("{}", serde_json::to_string_pretty(&out)?);
     }
     Ok(())

@@ -16,7 +16,7 @@ mod common;
 use common::{drive, lap};
 use odocab_filter::{chi_square_quantile, Calibration, EkfSettings, Estimator, GyroEkf};
 use odocab_model::encoder::EncoderCounter;
-use odocab_model::{Pose2, Vehicle, WheelOdometry};
+use odocab_model::{Pose2, SteerGeometry, Vehicle, WheelOdometry};
 use std::fmt::Write as _;
 use std::time::Instant;
 
@@ -67,10 +67,20 @@ fn main() -> Result<(), Error> {
         ("compass_bias_sigma", s.compass_bias_sigma_rad),
         ("var_s", var_d / n),
         ("var_theta", var_d / sbb),
+        ("mass", s.mass_kg),
+        ("cornering", s.cornering_n_per_rad),
+        ("slide_uncertainty", s.slide_uncertainty),
+        ("slide_length", s.slide_length_m),
     ];
-    let header: Vec<String> = consts.iter().map(|(k, v)| format!("{k}={v:e}")).collect();
+    let mut header: Vec<String> = consts.iter().map(|(k, v)| format!("{k}={v:e}")).collect();
+    // Every wheel's position from R, for the tyres' slide.
+    for (i, w) in vehicle.wheels().iter().enumerate() {
+        header.push(format!("x{i}={:e} y{i}={:e}", w.x_m, w.y_m));
+    }
     writeln!(text, "# {}", header.join(" "))?;
-    writeln!(text, "t,has_odo,ds,dtheta,beta,gyro_v,quiet")?;
+    // Per frame: the odometry step, the gyro, the standstill count, and the linkage's
+    // (sin δ_i, cos δ_i) at the step's φ, as ekf's front end derives them.
+    writeln!(text, "t,has_odo,ds,dtheta,beta,gyro_v,quiet,trig...")?;
 
     // What ekf's front end derives from each frame (the same rules as its WheelReader).
     let odometry = WheelOdometry::new(&vehicle);
@@ -95,18 +105,24 @@ fn main() -> Result<(), Error> {
         let phi = last_steer.map_or(f.steer_rad, |l| (l + f.steer_rad) / 2.0);
         last_steer = Some(f.steer_rad);
         quiet = if used == 0 || moved { 0 } else { quiet + 1 };
-        let (has, ds, dth, beta) = if used > 0 {
-            let inc = odometry.increment(&rotations, phi)?.increment;
-            (1, inc.ds, inc.dtheta, inc.beta)
+        let geometry = SteerGeometry::new(&vehicle, phi);
+        let (has, ds, dth) = if used > 0 {
+            let inc = odometry.increment_with(&rotations, &geometry)?.increment;
+            (1, inc.ds, inc.dtheta)
         } else {
-            (0, 0.0, 0.0, vehicle.axle_angles(f.steer_rad).1)
+            (0, 0.0, 0.0)
         };
         let t = f.time.as_secs_f64();
-        writeln!(
+        let beta = geometry.beta;
+        write!(
             text,
             "{t},{has},{ds:e},{dth:e},{beta:e},{:e},{quiet}",
             f.gyro_v
         )?;
+        for (s, c) in &geometry.trig[..vehicle.wheels().len()] {
+            write!(text, ",{s:e},{c:e}")?;
+        }
+        writeln!(text)?;
     }
     std::fs::write(&out, text)?;
 

@@ -17,6 +17,15 @@ pub struct Estimate {
 }
 
 impl Estimate {
+    /// The estimate of a dead reckoning: a pose and no covariance.
+    pub fn without_covariance(time: Option<Time>, pose: Pose2) -> Estimate {
+        Estimate {
+            time: time.unwrap_or(Time::ZERO),
+            pose,
+            covariance: None,
+        }
+    }
+
     /// The estimate of a filter whose first three states are (x, y, θ); `time` is that
     /// of its last frame (the epoch before the first).
     pub fn from_belief<const N: usize>(time: Option<Time>, belief: &Gaussian<N>) -> Estimate {

@@ -10,7 +10,8 @@ use odocab_model::encoder::EncoderCounter;
 use odocab_model::geometry::MAX_WHEELS;
 use odocab_model::odometry::WheelIncrement;
 use odocab_model::{
-    Increment, PerWheel, SeedOdometry, SensorFrame, Time, Vehicle, WheelId, WheelOdometry,
+    Increment, PerWheel, SeedOdometry, SensorFrame, SteerGeometry, Time, Vehicle, WheelId,
+    WheelOdometry,
 };
 
 /// Seconds since `last` (0 for the first frame), or [`FilterError::TimeBackwards`].
@@ -80,6 +81,8 @@ pub(crate) struct WheelReader {
     fresh: [bool; MAX_WHEELS],
     rad_per_count: f64,
     last_steer: Option<f64>,
+    /// The linkage at the last step's φ, reused while the steering reads the same.
+    geometry: SteerGeometry,
     quiet_frames: u32,
 }
 
@@ -91,8 +94,9 @@ pub(crate) struct WheelStep {
     /// Consecutive frames (this one included) in which every usable wheel read zero
     /// counts: the standstill detector's input.
     pub quiet_frames: u32,
-    /// The steering reading of this frame, rad.
-    pub steer: f64,
+    /// The linkage at the step's φ (the mean of this steering reading and the last): the
+    /// one the odometry's increment was computed with.
+    pub geometry: SteerGeometry,
 }
 
 impl WheelReader {
@@ -110,6 +114,7 @@ impl WheelReader {
             fresh: [false; MAX_WHEELS],
             rad_per_count: vehicle.encoder().rad_per_count(),
             last_steer: None,
+            geometry: SteerGeometry::unset(),
             quiet_frames: 0,
         })
     }
@@ -145,8 +150,9 @@ impl WheelReader {
         }
         let phi = self.last_steer.map_or(steer, |last| (last + steer) / 2.0);
         next.last_steer = Some(steer);
+        next.geometry = self.geometry.at(vehicle, phi);
         let increment = if used > 0 {
-            Some(odometry.increment(&rotations, phi)?)
+            Some(odometry.increment_with(&rotations, &next.geometry)?)
         } else {
             None
         };
@@ -157,7 +163,7 @@ impl WheelReader {
         let step = WheelStep {
             increment,
             quiet_frames: next.quiet_frames,
-            steer,
+            geometry: next.geometry,
         };
         Ok((next, step))
     }

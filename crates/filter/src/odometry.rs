@@ -45,11 +45,7 @@ impl Estimator for OdometryEstimator {
     }
 
     fn estimate(&self) -> Estimate {
-        Estimate {
-            time: self.time.unwrap_or(Time::ZERO),
-            pose: self.pose,
-            covariance: None,
-        }
+        Estimate::without_covariance(self.time, self.pose)
     }
 }
 
@@ -93,11 +89,7 @@ impl Estimator for WheelDeadReckoning {
     }
 
     fn estimate(&self) -> Estimate {
-        Estimate {
-            time: self.time.unwrap_or(Time::ZERO),
-            pose: self.pose,
-            covariance: None,
-        }
+        Estimate::without_covariance(self.time, self.pose)
     }
 }
 

@@ -1,4 +1,4 @@
-//! The wheel speed law and one odometry step, in ns per call.
+//! The wheel speed law, one odometry step and the tyres' slide, in ns per call.
 //!
 //! Baseline in the same run: the seed's four closed-form wheel speeds written inline
 //! (what ORCCAD's compute.c did), against which the general rigid-body law is compared.
@@ -7,9 +7,10 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use odocab_model::odometry::integrate;
+use odocab_model::slip::SlideModel;
 use odocab_model::{
-    motion, wheel_commands, Integration, PerWheel, Pose2, SeedOdometry, Vehicle, WheelLaw,
-    WheelOdometry,
+    motion, wheel_commands, Integration, PerWheel, Pose2, SeedOdometry, SteerGeometry, Vehicle,
+    WheelLaw, WheelOdometry,
 };
 use std::hint::black_box;
 
@@ -70,5 +71,25 @@ fn odometry_step(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, speed_law, odometry_step);
+/// What `ekf` adds to the odometry every frame: the tyres' slide on the step's linkage
+/// geometry, and the geometry itself (computed again only when the steering moves),
+/// against `motion` as the baseline.
+fn slide(c: &mut Criterion) {
+    let v = Vehicle::cycab();
+    let model = SlideModel::new(&v, 300.0, 9000.0);
+    let geometry = SteerGeometry::new(&v, 0.2);
+    let mut g = c.benchmark_group("slide");
+    g.bench_function("motion_baseline", |b| {
+        b.iter(|| motion(&v, black_box(1.5), black_box(0.2)))
+    });
+    g.bench_function("slide", |b| {
+        b.iter(|| model.slide(black_box(&geometry), black_box(1.5), black_box(0.45)))
+    });
+    g.bench_function("steer_geometry", |b| {
+        b.iter(|| SteerGeometry::new(&v, black_box(0.2)))
+    });
+    g.finish();
+}
+
+criterion_group!(benches, speed_law, odometry_step, slide);
 criterion_main!(benches);

@@ -37,4 +37,4 @@ pub use odometry::{Increment, Integration, SeedOdometry, WheelOdometry};
 pub use pose::{wrap_angle, Pose2, Twist2};
 pub use sensors::{DriveCommand, GyroCalibration, SensorFrame};
 pub use time::{Duration, Time};
-pub use wheel_law::{wheel_commands, WheelCommand, WheelLaw};
+pub use wheel_law::{wheel_commands, SteerGeometry, WheelCommand, WheelLaw};

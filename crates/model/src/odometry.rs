@@ -10,7 +10,7 @@ use crate::error::{finite, ModelError, Result};
 use crate::geometry::{PerWheel, Vehicle, WheelId};
 use crate::kinematics::rear_path_curvature;
 use crate::pose::Pose2;
-use crate::wheel_law::linkage_steer_angles;
+use crate::wheel_law::SteerGeometry;
 use nalgebra::Matrix3;
 
 /// R's motion over one sample.
@@ -166,24 +166,33 @@ impl WheelOdometry {
 
     /// R's increment from wheel rotations (rad; `None` for a missing encoder) and the
     /// steering angle φ over the step (rad).
+    pub fn increment(&self, rotations: &PerWheel<Option<f64>>, phi: f64) -> Result<WheelIncrement> {
+        let phi = finite("steering angle", phi)?;
+        self.increment_with(rotations, &SteerGeometry::new(&self.vehicle, phi))
+    }
+
+    /// [`increment`](WheelOdometry::increment) with the linkage's geometry at the step's
+    /// φ already computed (`geometry` must be this vehicle's).
     ///
     /// Wheel i at p_i, steered to δ_i, travels d_i = r_i·Δψ_i along its own axis:
     /// d_i = Δs·cos(δ_i − β) + Δθ·(p_x sin δ_i − p_y cos δ_i), with β = δ_R.
-    pub fn increment(&self, rotations: &PerWheel<Option<f64>>, phi: f64) -> Result<WheelIncrement> {
-        let phi = finite("steering angle", phi)?;
-        let beta = self.vehicle.axle_angles(phi).1;
-        let steer = linkage_steer_angles(&self.vehicle, phi);
+    pub fn increment_with(
+        &self,
+        rotations: &PerWheel<Option<f64>>,
+        geometry: &SteerGeometry,
+    ) -> Result<WheelIncrement> {
+        let (phi, beta) = (finite("steering angle", geometry.phi)?, geometry.beta);
+        let (sin_beta, cos_beta) = beta.sin_cos();
         // Rows (a_i, b_i, d_i) of the linear system, at most one per wheel.
         let mut rows = [(0.0, 0.0, 0.0); crate::geometry::MAX_WHEELS];
         let mut n = 0;
-        for (wheel, delta) in self.vehicle.wheels().iter().zip(steer.values()) {
+        for (wheel, &(s, c)) in self.vehicle.wheels().iter().zip(&geometry.trig) {
             let Some(rotation) = rotations.get(wheel.id).flatten() else {
                 continue;
             };
             let rotation = finite("wheel rotation", rotation)?;
-            let (s, c) = delta.sin_cos();
             rows[n] = (
-                (delta - beta).cos(),
+                c * cos_beta + s * sin_beta,
                 wheel.x_m * s - wheel.y_m * c,
                 wheel.radius_m * rotation,
             );

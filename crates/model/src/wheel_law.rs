@@ -5,7 +5,7 @@
 //! needs the wheel aimed along v_p and spinning at |v_p| / r. For the rear left wheel of
 //! the Cycab that is the seed's |ψ_RL| = sqrt(ψ_R² + (Lθ̇/2r)² − (Lθ̇/r) ψ_R cos kφ).
 
-use crate::geometry::{PerWheel, Vehicle, Wheel};
+use crate::geometry::{PerWheel, Vehicle, Wheel, MAX_WHEELS};
 use crate::kinematics::{motion, Motion};
 use std::f64::consts::{FRAC_PI_2, PI};
 
@@ -95,6 +95,55 @@ pub fn wheel_commands(
             ideal_steer_rad: steer,
         }
     })
+}
+
+/// The linkage at one steering angle φ: what the odometry and the tyres' slide need of
+/// it. Computed once per φ and reused while the (quantized) steering sensor repeats its
+/// reading: [`SteerGeometry::at`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SteerGeometry {
+    /// The steering angle φ, rad (NaN: none yet).
+    pub phi: f64,
+    /// R's direction of travel in the kinematic model, β = δ_R = −kφ.
+    pub beta: f64,
+    /// (sin δ_i, cos δ_i) of each wheel's linkage angle, in the vehicle's wheel order.
+    pub trig: [(f64, f64); MAX_WHEELS],
+}
+
+impl SteerGeometry {
+    /// The geometry of `vehicle`'s linkage at φ = `phi`.
+    pub fn new(vehicle: &Vehicle, phi: f64) -> SteerGeometry {
+        let mut trig = [(0.0, 1.0); MAX_WHEELS];
+        for (t, delta) in trig
+            .iter_mut()
+            .zip(linkage_steer_angles(vehicle, phi).values())
+        {
+            *t = delta.sin_cos();
+        }
+        SteerGeometry {
+            phi,
+            beta: vehicle.axle_angles(phi).1,
+            trig,
+        }
+    }
+
+    /// A geometry for no angle yet: the first [`at`](SteerGeometry::at) computes it.
+    pub fn unset() -> SteerGeometry {
+        SteerGeometry {
+            phi: f64::NAN,
+            beta: 0.0,
+            trig: [(0.0, 1.0); MAX_WHEELS],
+        }
+    }
+
+    /// `self` when it is for `phi`, else `vehicle`'s geometry at `phi`.
+    pub fn at(self, vehicle: &Vehicle, phi: f64) -> SteerGeometry {
+        if self.phi == phi {
+            self
+        } else {
+            SteerGeometry::new(vehicle, phi)
+        }
+    }
 }
 
 /// The steering angle every wheel actually takes through the linkage for φ: the axle's

@@ -5,8 +5,8 @@ mod common;
 use common::{close, four_ws};
 use odocab_model::odometry::{integrate, jacobians};
 use odocab_model::{
-    motion, wheel_commands, Increment, Integration, PerWheel, Pose2, SeedOdometry, Vehicle,
-    WheelId, WheelLaw, WheelOdometry,
+    motion, wheel_commands, Increment, Integration, PerWheel, Pose2, SeedOdometry, SteerGeometry,
+    Vehicle, WheelId, WheelLaw, WheelOdometry,
 };
 
 /// Drive a constant (v_F, φ) for `steps` samples of `dt`, feeding the seed's odometry
@@ -196,4 +196,25 @@ fn jacobians_match_finite_differences() {
             }
         }
     }
+}
+
+#[test]
+fn a_reused_steer_geometry_gives_the_same_increment() {
+    let v = Vehicle::cycab();
+    let phi = 0.2;
+    let odo = WheelOdometry::new(&v);
+    let rotations: PerWheel<Option<f64>> =
+        wheel_commands(&v, WheelLaw::Separate, 1.5, phi).map(|_, c| Some(c.speed_rad_s * 0.002));
+    let geometry = SteerGeometry::unset().at(&v, phi);
+    assert_eq!(geometry, SteerGeometry::new(&v, phi));
+    let direct = odo.increment(&rotations, phi).expect("four wheels");
+    let reused = odo
+        .increment_with(&rotations, &geometry.at(&v, phi))
+        .expect("four wheels");
+    assert_eq!(direct, reused);
+    // Another φ is computed afresh; no geometry yet is refused, not used.
+    assert_eq!(geometry.at(&v, -0.1), SteerGeometry::new(&v, -0.1));
+    assert!(odo
+        .increment_with(&rotations, &SteerGeometry::unset())
+        .is_err());
 }

@@ -30,6 +30,7 @@ use crate::gate::Gate;
 use crate::gaussian::Gaussian;
 use crate::input::{elapsed, quantization_variances, WheelReader};
 use nalgebra::{SMatrix, SVector};
+use odocab_model::slip::SlideModel;
 use odocab_model::{
     DriveCommand, GyroCalibration, Pose2, SensorFrame, Time, Vehicle, WheelOdometry,
 };
@@ -97,6 +98,7 @@ pub struct GyroEkf {
     window: YawWindow,
     time: Option<Time>,
     filter: Ekf<STATES>,
+    slide: SlideModel,
     diagnostics: EkfDiagnostics,
     name: &'static str,
 }
@@ -129,6 +131,7 @@ impl GyroEkf {
         Ok(GyroEkf {
             odometry: WheelOdometry::new(&vehicle),
             reader: WheelReader::new(&vehicle)?,
+            slide: SlideModel::new(&vehicle, settings.mass_kg, settings.cornering_n_per_rad),
             quantization: quantization_variances(&vehicle),
             gyro: calibration.gyro,
             odometry_gate: Gate::probability(1, settings.odometry_gate)?,

@@ -7,8 +7,7 @@ use crate::input::WheelStep;
 use crate::linearized::Linearized;
 use nalgebra::{SMatrix, SVector, Vector1};
 use odocab_model::odometry::{integrate, jacobians};
-use odocab_model::slip::steady_slide;
-use odocab_model::{Increment, Integration, Pose2, SensorFrame};
+use odocab_model::{Increment, Integration, Pose2, SensorFrame, SteerGeometry};
 
 /// Where this frame's heading change comes from.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -67,8 +66,7 @@ impl GyroEkf {
             (false, None, Some(o)) => Heading::Odometry(o.dtheta, o.ds),
             (false, None, None) => Heading::Blind,
         };
-        let beta = odo.map_or_else(|| self.vehicle.axle_angles(step.steer).1, |o| o.beta);
-        self.predict(heading, beta, step.steer, dt)?;
+        self.predict(heading, &step.geometry, dt)?;
         let d = &mut self.diagnostics;
         match heading {
             Heading::Still => d.still_frames += 1,
@@ -101,10 +99,10 @@ impl GyroEkf {
     fn predict(
         &mut self,
         heading: Heading,
-        beta: f64,
-        phi: f64,
+        geometry: &SteerGeometry,
         dt: f64,
     ) -> Result<(), FilterError> {
+        let beta = geometry.beta;
         let s = &self.settings;
         let x = *self.filter.state().x();
         // (Δθ, its variance, ∂Δθ/∂b, ∂Δθ/∂c)
@@ -135,15 +133,8 @@ impl GyroEkf {
         };
         // The tyres' side slip in a turn (scrub of the linkage, centripetal force).
         let slide = if moving && dt > 0.0 {
-            let (vx, omega) = (ds * beta.cos() / dt, dtheta / dt);
-            steady_slide(
-                &self.vehicle,
-                phi,
-                vx,
-                omega,
-                s.mass_kg,
-                s.cornering_n_per_rad,
-            )
+            self.slide
+                .slide(geometry, ds * beta.cos() / dt, dtheta / dt)
         } else {
             0.0
         };
