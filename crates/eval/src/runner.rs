@@ -5,7 +5,7 @@ use crate::error::{EvalError, Result};
 use crate::metrics::{RunMetrics, Track};
 use crate::registry::estimators;
 use odocab_filter::{Calibration, Estimator};
-use odocab_model::{Pose2, Vehicle, WheelLaw};
+use odocab_model::{DriveCommand, Pose2, Vehicle, WheelLaw};
 use odocab_sim::{Scenario, Script, SimSettings, Simulator, Truth};
 
 /// What to run: a vehicle, the simulator's settings, a wheel law, a scenario, and what
@@ -71,10 +71,12 @@ impl Experiment<'_> {
                 t.record(time, truth.path_length_m, truth.pose, &e.estimate());
             }
         };
-        let mut command = script.command_at(sim.frame().time);
+        // Nothing is commanded before the first frame, as on the vehicle: its runtime
+        // hands the estimators the command in force, and none is yet.
         for e in estimators.iter_mut() {
-            e.update(sim.frame(), &command)?;
+            e.update(sim.frame(), &DriveCommand::default())?;
         }
+        let mut command = script.command_at(sim.frame().time);
         observer(&sim.truth(), &estimators);
         record(&mut tracks, &sim.truth(), &estimators);
         let period = sim.period().as_secs_f64();

@@ -1,69 +1,106 @@
-//! `ekf` through faults on the simulated vehicle (issue 4, "how it is checked"): a gyro
-//! dropout (NaN volts for 10 s of circles50) and a saturation episode (a turn at 97 °/s,
-//! beyond the gyro's ±80 °/s) keep it consistent; fixed seeds, so nothing flakes.
+//! `ekf` (and the seed's `odometry`) through faults on the simulated vehicle (issue 4,
+//! "how it is checked"; issue 10, item 8): the faults come from the simulator's schedule
+//! (`odocab_sim::faults`), the seeds are fixed, so nothing flakes.
 
-use nalgebra::Vector3;
-use odocab_eval::filter::{chi_square_quantile, Calibration, Estimator, GyroEkf};
-use odocab_eval::sim::{scenario, Script, ScriptBuilder, SimSettings, Simulator};
-use odocab_model::{SensorFrame, Vehicle, WheelLaw};
+use odocab_eval::filter::{
+    chi_square_quantile, Calibration, Estimator, GyroEkf, OdometryEstimator,
+};
+use odocab_eval::metrics::nees;
+use odocab_eval::sim::{scenario, FaultSchedule, Script, ScriptBuilder, SimSettings, Simulator};
+use odocab_model::{wrap_angle, Pose2, Vehicle, WheelLaw};
 
-/// Runs `ekf` on `script` with `fault` applied to every frame; returns it with its end
-/// NEES and end position error.
-fn run(script: &Script, seed: u64, fault: fn(f64, &mut SensorFrame)) -> (GyroEkf, f64, f64) {
+/// What one run gives.
+struct Outcome {
+    ekf: GyroEkf,
+    /// `ekf`'s NEES at the end.
+    nees: f64,
+    /// `ekf`'s end position error, m.
+    position_m: f64,
+    /// `ekf`'s largest heading error, sampled at 10 Hz, rad.
+    worst_heading_rad: f64,
+    /// `odometry`'s estimate at the end.
+    odometry: Pose2,
+    /// The true pose at the end.
+    truth: Pose2,
+    /// The true steering angle's range over the run, rad (smallest, largest).
+    steer_range_rad: (f64, f64),
+}
+
+/// Runs `ekf` and `odometry` on the Cycab through `script` with the faults of `specs`.
+fn run(script: &Script, seed: u64, specs: &[&str]) -> Outcome {
     let vehicle = Vehicle::cycab();
     let settings = SimSettings::default();
     let mut sim = Simulator::new(&vehicle, &settings, WheelLaw::Separate, seed).expect("sim");
+    let schedule = FaultSchedule::from_specs(specs.iter().copied()).expect("schedule");
+    sim.set_faults(schedule).expect("faults fit the cycab");
     let cal = Calibration::nominal(&vehicle);
-    let mut ekf = GyroEkf::new(&cal, sim.truth().pose).expect("ekf");
+    let start = sim.truth().pose;
+    let mut ekf = GyroEkf::new(&cal, start).expect("ekf");
+    let mut odometry = OdometryEstimator::new(&vehicle, start).expect("odometry");
     let mut command = script.command_at(sim.frame().time);
     ekf.update(sim.frame(), &command).expect("frame");
+    odometry.update(sim.frame(), &command).expect("frame");
     let frames = (script.duration_s() / sim.period().as_secs_f64()).ceil() as u64;
-    for _ in 0..frames {
-        let mut frame = *sim.step(&command);
-        fault(frame.time.as_secs_f64(), &mut frame);
+    let (mut worst_heading_rad, mut steer_range_rad) = (0f64, (0f64, 0f64));
+    for i in 0..frames {
+        let frame = *sim.step(&command);
         ekf.update(&frame, &command).expect("frame");
+        odometry.update(&frame, &command).expect("frame");
         command = script.command_at(sim.frame().time);
+        let truth = sim.truth();
+        steer_range_rad = (
+            steer_range_rad.0.min(truth.steer_rad),
+            steer_range_rad.1.max(truth.steer_rad),
+        );
+        if i % 50 == 0 {
+            let error = wrap_angle(ekf.estimate().pose.theta - truth.pose.theta);
+            worst_heading_rad = worst_heading_rad.max(error.abs());
+        }
     }
     let truth = sim.truth().pose;
     let estimate = ekf.estimate();
-    let e = estimate.pose.error_to(truth);
-    let p = estimate.covariance.expect("covariance");
-    let v = Vector3::new(e.x, e.y, e.theta);
-    let nees = v.dot(&p.cholesky().expect("positive definite").solve(&v));
-    (ekf, nees, e.x.hypot(e.y))
+    Outcome {
+        nees: nees(&estimate, truth).expect("covariance"),
+        position_m: (estimate.pose.x - truth.x).hypot(estimate.pose.y - truth.y),
+        ekf,
+        worst_heading_rad,
+        odometry: odometry.estimate().pose,
+        truth,
+        steer_range_rad,
+    }
+}
+
+fn circles50() -> Script {
+    scenario("circles50")
+        .and_then(|s| s.script(&Vehicle::cycab()))
+        .expect("script")
+}
+
+fn bound() -> f64 {
+    chi_square_quantile(3, 0.999).expect("quantile")
+}
+
+fn distance(a: Pose2, b: Pose2) -> f64 {
+    (a.x - b.x).hypot(a.y - b.y)
 }
 
 #[test]
 fn a_ten_second_gyro_dropout_keeps_ekf_consistent() {
-    fn dropout(t: f64, f: &mut SensorFrame) {
-        if (10.0..20.0).contains(&t) {
-            f.gyro_v = f64::NAN;
-        }
-    }
-    let vehicle = Vehicle::cycab();
-    let script = scenario("circles50")
-        .and_then(|s| s.script(&vehicle))
-        .expect("script");
-    let bound = chi_square_quantile(3, 0.999).expect("quantile");
     for seed in 1..=3 {
-        let (ekf, nees, pos) = run(&script, seed, dropout);
-        assert!(
-            ekf.diagnostics().fallback_frames >= 4999,
-            "{:?}",
-            ekf.diagnostics()
-        );
-        assert!(nees < bound, "seed {seed}: NEES {nees}");
+        let r = run(&circles50(), seed, &["gyro_silent@10+10"]);
+        let d = r.ekf.diagnostics();
+        assert!(d.fallback_frames >= 4999, "{d:?}");
+        assert!(r.nees < bound(), "seed {seed}: NEES {}", r.nees);
         // Odometry's 22° of heading error over circles50 come back for a fifth of it.
-        assert!(pos < 0.5, "seed {seed}: {pos} m");
+        assert!(r.position_m < 0.5, "seed {seed}: {} m", r.position_m);
     }
 }
 
 #[test]
 fn a_saturating_turn_keeps_ekf_consistent() {
-    fn none(_: f64, _: &mut SensorFrame) {}
     let vehicle = Vehicle::cycab();
     let mut b = ScriptBuilder::new(&vehicle, "saturation");
-    // 2.6 m/s at 22°: about 97 °/s of yaw for 4 s.
+    // 2.6 m/s at 22°: about 97 °/s of yaw for 4 s, beyond the gyro's ±80 °/s.
     b.speed_to(2.6, 0.5)
         .and_then(|b| b.steer_to(22f64.to_radians(), 0.35))
         .and_then(|b| b.hold(4.0))
@@ -71,15 +108,84 @@ fn a_saturating_turn_keeps_ekf_consistent() {
         .and_then(|b| b.speed_to(0.0, 0.5))
         .expect("script");
     let script = b.finish(2.0).expect("script");
-    let bound = chi_square_quantile(3, 0.999).expect("quantile");
     for seed in 1..=3 {
-        let (ekf, nees, pos) = run(&script, seed, none);
-        assert!(
-            ekf.diagnostics().fallback_frames > 1000,
-            "{:?}",
-            ekf.diagnostics()
+        let r = run(&script, seed, &[]);
+        let d = r.ekf.diagnostics();
+        assert!(d.fallback_frames > 1000, "{d:?}");
+        assert!(r.nees < bound(), "seed {seed}: NEES {}", r.nees);
+        assert!(r.position_m < 0.5, "seed {seed}: {} m", r.position_m);
+    }
+}
+
+#[test]
+fn a_gyro_pinned_at_its_rail_is_replaced_by_odometry_for_exactly_those_frames() {
+    for seed in 1..=3 {
+        let r = run(&circles50(), seed, &["gyro_saturated:high@15+5"]);
+        let d = r.ekf.diagnostics();
+        assert_eq!(d.fallback_frames, 2500, "{d:?}");
+        assert!(r.nees < bound(), "seed {seed}: NEES {}", r.nees);
+        assert!(r.worst_heading_rad < 1.5f64.to_radians(), "seed {seed}");
+        assert!(r.position_m < 0.1, "seed {seed}: {} m", r.position_m);
+    }
+}
+
+#[test]
+fn a_five_second_rear_encoder_dropout_leaves_ekf_consistent() {
+    for seed in 1..=3 {
+        let clean = run(&circles50(), seed, &[]);
+        let r = run(&circles50(), seed, &["encoder_dropout:rl@15+5"]);
+        // ekf carries on with the other three wheels.
+        assert!(r.nees < bound(), "seed {seed}: NEES {}", r.nees);
+        assert!(r.position_m < 0.1, "seed {seed}: {} m", r.position_m);
+        assert!(r.worst_heading_rad < 1f64.to_radians(), "seed {seed}");
+        // The seed's odometry needs both rear wheels: it waits, then integrates the
+        // 6 m of arc (130° of turn) the counters carried over as one midpoint step,
+        // whose chord is a metre too long. It ends that far from its fault-free run.
+        let offset = distance(r.odometry, clean.odometry);
+        assert!((0.8..1.3).contains(&offset), "seed {seed}: {offset} m");
+        assert_eq!(
+            r.truth, clean.truth,
+            "an encoder fault leaves the vehicle alone"
         );
-        assert!(nees < bound, "seed {seed}: NEES {nees}");
-        assert!(pos < 0.5, "seed {seed}: {pos} m");
+    }
+}
+
+#[test]
+fn a_twenty_degree_compass_disturbance_is_gated_out() {
+    for seed in 1..=3 {
+        let r = run(&circles50(), seed, &["compass_disturbed:20deg@15+10"]);
+        // All 100 readings of the 10 s are refused (the gate opens at about 10°).
+        let d = r.ekf.diagnostics();
+        assert!(d.compass_gated >= 100, "{d:?}");
+        assert!(r.worst_heading_rad < 1.5f64.to_radians(), "seed {seed}");
+        assert!(r.nees < bound(), "seed {seed}: NEES {}", r.nees);
+        assert!(r.position_m < 0.1, "seed {seed}: {} m", r.position_m);
+    }
+}
+
+#[test]
+fn a_steering_sensor_frozen_through_the_change_of_turn_keeps_ekf_close() {
+    let script = scenario("figure8")
+        .and_then(|s| s.script(&Vehicle::cycab()))
+        .expect("script");
+    for seed in 1..=3 {
+        let clean = run(&script, seed, &[]);
+        let r = run(&script, seed, &["steer_frozen@15+5"]);
+        // figure8 swings the steering from one lock to the other inside the window.
+        let (low, high) = r.steer_range_rad;
+        assert!(high - low > 20f64.to_radians());
+        // The heading is the gyro's: untouched. The position suffers from a wrong
+        // travel direction β = −kφ for 5 s, ten times the fault-free error but bounded.
+        // (ekf is not consistent here: its NEES ends near 100, it trusts the reading.)
+        assert!(r.worst_heading_rad < 1f64.to_radians(), "seed {seed}");
+        assert!(r.position_m < 0.3, "seed {seed}: {} m", r.position_m);
+        assert!(r.position_m > 5.0 * clean.position_m, "seed {seed}");
+        // Odometry, which turns by the rear wheels' difference with the same β, ends
+        // twice as far off as without the fault.
+        let odometry = distance(r.odometry, r.truth);
+        assert!(
+            odometry > 2.0 * distance(clean.odometry, clean.truth),
+            "seed {seed}"
+        );
     }
 }

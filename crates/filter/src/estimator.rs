@@ -40,7 +40,7 @@ impl Estimate {
 }
 
 /// A localization estimator fed one sensor frame at a time.
-pub trait Estimator {
+pub trait Estimator: Send {
     /// Its name in tables, logs and on the wire (`odometry`, `seed-ekf`, `ekf`…).
     fn name(&self) -> &'static str;
 

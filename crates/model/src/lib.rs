@@ -11,7 +11,8 @@
 //! - [`odometry`]: the seed's rear-encoder odometry, a least-squares odometry over every
 //!   wheel, midpoint and exact-arc integration, and their Jacobians.
 //! - [`encoder`]: wrapping hardware counters.
-//! - [`sensors`]: the sensor frame, the drive command and the gyro characteristic.
+//! - [`sensors`]: the sensor frame, the drive and actuator commands and the gyro
+//!   characteristic.
 //! - [`time`] and [`pose`]: time as a value, planar poses and twists.
 //!
 //! Conventions: world x, y in m, θ counter-clockwise in rad; body x forward, y left;
@@ -35,6 +36,6 @@ pub use geometry::{PerWheel, Traction, Vehicle, VehicleKind, Wheel, WheelId};
 pub use kinematics::{motion, Motion};
 pub use odometry::{Increment, Integration, SeedOdometry, WheelOdometry};
 pub use pose::{wrap_angle, Pose2, Twist2};
-pub use sensors::{DriveCommand, GyroCalibration, SensorFrame};
+pub use sensors::{ActuatorCommand, DriveCommand, GyroCalibration, SensorFrame};
 pub use time::{Duration, Time};
 pub use wheel_law::{wheel_commands, SteerGeometry, WheelCommand, WheelLaw};

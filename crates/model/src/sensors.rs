@@ -2,8 +2,9 @@
 //! odocab exchanges (simulator, estimators, runtime, recorder). Plain `Copy` values, so
 //! the 500 Hz path never allocates.
 
-use crate::geometry::PerWheel;
+use crate::geometry::{PerWheel, Vehicle};
 use crate::time::Time;
+use crate::wheel_law::{wheel_commands, WheelLaw};
 
 /// One sample of every sensor, as the hardware gives it (raw, uncalibrated).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -31,6 +32,59 @@ pub struct DriveCommand {
     pub front_speed_m_s: f64,
     /// Virtual front steering angle φ, rad (+ left).
     pub steer_rad: f64,
+}
+
+/// What the vehicle's actuators are told each period (the Cycab's CAN nodes: one speed
+/// set-point per traction motor, the steering actuator's target, one brake command).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ActuatorCommand {
+    /// Each driven wheel's angular speed set-point, rad/s (+ rolls forward).
+    pub wheel_speed_rad_s: PerWheel<f64>,
+    /// The steering actuator's target: the virtual front angle φ, rad.
+    pub steer_rad: f64,
+    /// Brake applied (the set-points are then zero).
+    pub brake: bool,
+}
+
+impl ActuatorCommand {
+    /// Every motor at rest, the steering held at `steer_rad`, the brake on.
+    pub fn braked(vehicle: &Vehicle, steer_rad: f64) -> ActuatorCommand {
+        ActuatorCommand {
+            wheel_speed_rad_s: vehicle.per_wheel(|_| 0.0),
+            steer_rad,
+            brake: true,
+        }
+    }
+
+    /// The wheel command law applied to a drive command, as the vehicle's controller
+    /// does: v_F and φ clamped to the vehicle's limits (a non-finite value becomes 0),
+    /// then each wheel's speed from `law` at the steering sensor's reading
+    /// `measured_steer_rad` (the wheels follow the linkage where it is, not where it is
+    /// going).
+    pub fn from_drive(
+        vehicle: &Vehicle,
+        law: WheelLaw,
+        command: &DriveCommand,
+        measured_steer_rad: f64,
+    ) -> ActuatorCommand {
+        let speed = clamp_or_zero(command.front_speed_m_s, vehicle.top_speed_m_s());
+        let steer = clamp_or_zero(command.steer_rad, vehicle.max_steer_rad());
+        let wheels = wheel_commands(vehicle, law, speed, measured_steer_rad);
+        ActuatorCommand {
+            wheel_speed_rad_s: wheels.map(|_, c| c.speed_rad_s),
+            steer_rad: steer,
+            brake: false,
+        }
+    }
+}
+
+/// `value` clamped to ±`limit`; 0 when it is not finite.
+pub fn clamp_or_zero(value: f64, limit: f64) -> f64 {
+    if value.is_finite() {
+        value.clamp(-limit, limit)
+    } else {
+        0.0
+    }
 }
 
 /// The rate gyro's characteristic V = V0 + s·ω (seed §3, digest §9), with s already

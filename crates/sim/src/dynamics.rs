@@ -90,6 +90,8 @@ pub struct Dynamics {
     phi: f64,
     linkage_phi: f64,
     wheels: [WheelState; MAX_WHEELS],
+    /// Wheels whose motor gives no torque (a fault), vehicle order.
+    failed_motors: [bool; MAX_WHEELS],
     count: usize,
     path_length: f64,
     /// Mechanical power of all motors in the last step, W (negative when braking).
@@ -153,6 +155,7 @@ impl Dynamics {
             phi: 0.0,
             linkage_phi: f64::NAN,
             wheels,
+            failed_motors: [false; MAX_WHEELS],
             count: vehicle.wheels().len(),
             path_length: 0.0,
             motor_power: 0.0,
@@ -184,13 +187,19 @@ impl Dynamics {
             let resistance = self.rolling * fz * w.radius * blend;
             let torque = if w.driven {
                 let set_point = set_points.get(i).copied().unwrap_or(0.0);
+                // The reference filter is the controller's: it runs on while the motor
+                // has failed, so the servo resumes smoothly when the motor returns.
                 w.reference += (set_point - w.reference) * dt / self.servo_lag;
-                let mut t = (self.servo_gain * (w.reference - w.spin))
-                    .clamp(-self.max_torque, self.max_torque);
-                if (t * w.spin).abs() > self.max_power {
-                    t = self.max_power / w.spin.abs() * t.signum();
+                if self.failed_motors[i] {
+                    0.0
+                } else {
+                    let mut t = (self.servo_gain * (w.reference - w.spin))
+                        .clamp(-self.max_torque, self.max_torque);
+                    if (t * w.spin).abs() > self.max_power {
+                        t = self.max_power / w.spin.abs() * t.signum();
+                    }
+                    t
                 }
-                t
             } else {
                 0.0
             };
@@ -244,6 +253,12 @@ impl Dynamics {
             }
             self.linkage_phi = self.phi;
         }
+    }
+
+    /// Which motors give no torque (vehicle wheel order), from the next step on: such a
+    /// wheel rolls freely, driven only by its tyre and braked by its rolling resistance.
+    pub fn set_failed_motors(&mut self, failed: [bool; MAX_WHEELS]) {
+        self.failed_motors = failed;
     }
 
     /// Pose of R (the middle of the rear axle), world frame.

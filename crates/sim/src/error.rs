@@ -33,6 +33,28 @@ pub enum SimError {
         /// What the vehicle model refused.
         reason: ModelError,
     },
+    /// A fault schedule could not be read or is impossible: the entry (`fault[2].wheel`,
+    /// counted from 0), with the TOML's line and column when it came from a file.
+    #[error("fault schedule: {0}")]
+    FaultSchedule(String),
+    /// A command-line fault spec is malformed.
+    #[error("fault spec {spec:?}: {message}")]
+    FaultSpec {
+        /// The spec as given.
+        spec: String,
+        /// What is wrong and what was expected.
+        message: String,
+    },
+    /// A scheduled fault concerns a wheel, encoder or motor the vehicle does not have.
+    #[error("fault[{index}] {fault}: {message}")]
+    FaultVehicle {
+        /// The fault's place in its schedule, from 0.
+        index: usize,
+        /// The fault, in spec form.
+        fault: String,
+        /// What the vehicle lacks.
+        message: String,
+    },
     /// The vehicle model refused something.
     #[error(transparent)]
     Model(#[from] ModelError),

@@ -15,6 +15,9 @@
 //! - [`script`] and [`scenarios`]: test runs as command scripts (`straight50`,
 //!   `circles50`, `umbmark-cw`/`-ccw`, `figure8`, `slalom`, `mixed`).
 //! - [`simulator`]: all of it behind `Simulator::step`, with the ground truth.
+//! - [`faults`]: scheduled faults (an encoder stuck or silent, the gyro silent or at a
+//!   rail, the compass disturbed, the steering sensor frozen, a motor failed, frames
+//!   late) from TOML or command-line specs, attached with `Simulator::set_faults`.
 //! - [`config`]: the simulator's settings (`config/sim.toml`), checked once.
 //!
 //! Everything random follows from a run's seed through [`rng`]: the same seed gives a
@@ -25,6 +28,7 @@ pub mod battery;
 pub mod config;
 pub mod dynamics;
 pub mod error;
+pub mod faults;
 pub mod ground;
 pub mod rng;
 pub mod scenarios;
@@ -35,6 +39,7 @@ pub mod tyre;
 
 pub use config::{SimConfig, SimSettings};
 pub use error::{Result, SimError};
+pub use faults::{Fault, FaultKind, FaultSchedule};
 pub use scenarios::{scenario, Scenario, SCENARIOS};
 pub use script::{Script, ScriptBuilder};
 pub use simulator::{Simulator, Truth};

@@ -3,6 +3,7 @@
 //! seeded stream.
 
 use crate::config::SimConfig;
+use crate::faults::Rail;
 use crate::rng::Rng;
 use odocab_model::geometry::EncoderSpec;
 use odocab_model::{wrap_angle, GyroCalibration};
@@ -122,6 +123,15 @@ impl Gyro {
         let volts = self.zero_rate_v + self.scale_v_per_rad_s * (sensed + noise);
         let code = (volts / self.lsb_v).round().clamp(0.0, self.max_code);
         code * self.lsb_v
+    }
+
+    /// The ADC's output at a rail, V: where [`sample`](Self::sample)'s clamp of the
+    /// code puts it (0 V, or the full scale).
+    pub fn rail_v(&self, rail: Rail) -> f64 {
+        match rail {
+            Rail::High => self.max_code * self.lsb_v,
+            Rail::Low => 0.0,
+        }
     }
 
     /// The current bias, rad/s (truth, for tests and evaluation).

@@ -1,17 +1,21 @@
 //! The simulated vehicle: dynamics, ground and sensors behind one `step` per sensor
 //! frame. The wheel command law runs on the vehicle's side, as on the Cycab: from the
-//! drive command and the steering sensor's reading, with the nominal radii.
+//! drive command and the steering sensor's reading, with the nominal radii. Scheduled
+//! faults ([`crate::faults`]) act on the readings, the motors and the frames' delivery.
 
 use crate::battery::Battery;
 use crate::config::SimSettings;
 use crate::dynamics::{Dynamics, WheelState};
 use crate::error::Result;
+use crate::faults::inject::{GyroOverride, Injector};
+use crate::faults::{Fault, FaultSchedule};
 use crate::ground::Ground;
 use crate::rng::Rng;
 use crate::sensors::{Compass, Encoder, Gyro, SteerSensor};
 use odocab_model::geometry::MAX_WHEELS;
+use odocab_model::sensors::clamp_or_zero;
 use odocab_model::{
-    wheel_commands, DriveCommand, Duration, GyroCalibration, PerWheel, Pose2, SensorFrame, Time,
+    ActuatorCommand, DriveCommand, Duration, GyroCalibration, PerWheel, Pose2, SensorFrame, Time,
     Twist2, Vehicle, WheelLaw,
 };
 
@@ -65,6 +69,8 @@ pub struct Simulator {
     frame: SensorFrame,
     set_points: [f64; MAX_WHEELS],
     last_angles: [f64; MAX_WHEELS],
+    faults: Injector,
+    frame_delay: Duration,
 }
 
 impl Simulator {
@@ -118,47 +124,111 @@ impl Simulator {
             },
             set_points: [0.0; MAX_WHEELS],
             last_angles: [0.0; MAX_WHEELS],
+            faults: Injector::default(),
+            frame_delay: Duration::ZERO,
         };
         sim.frame = sim.sample(Time::ZERO);
         Ok(sim)
     }
 
+    /// The frame at `time`, with the faults active then. Every noise source draws as it
+    /// would without faults, so a fault never shifts the noise of later frames.
     fn sample(&mut self, time: Time) -> SensorFrame {
+        let fx = self.faults.effects(time);
         let mut encoders: PerWheel<Option<u64>> = self.vehicle.per_wheel(|_| None);
-        for ((w, e), state) in self
+        for (i, ((w, e), state)) in self
             .vehicle
             .wheels()
             .iter()
             .zip(&self.encoders)
             .zip(self.dynamics.wheels())
+            .enumerate()
         {
             if let Some(e) = e {
-                encoders.set(w.id, Some(e.raw(state.angle)));
+                let counted = self.faults.counted(i, state.angle, fx.stuck[i]);
+                if !fx.dropout[i] {
+                    encoders.set(w.id, Some(e.raw(counted)));
+                }
             }
         }
         let truth = self.dynamics.pose();
+        let steer = self.steer_sensor.read(self.dynamics.steer());
+        let volts = self.gyro.sample(self.dynamics.twist_at_rear().omega);
+        // A disturbance turns the field the compass senses; the reading then carries the
+        // compass's own bias, noise and quantization as usual.
+        let sensed_heading = if fx.compass_offset_rad != 0.0 {
+            truth.theta + fx.compass_offset_rad
+        } else {
+            truth.theta
+        };
         let frame = SensorFrame {
             time,
             encoders,
-            steer_rad: self.steer_sensor.read(self.dynamics.steer()),
-            gyro_v: self.gyro.sample(self.dynamics.twist_at_rear().omega),
-            compass_rad: self.compass.sample(self.frame_index, truth.theta),
+            steer_rad: self
+                .faults
+                .steer(steer, fx.steer_frozen, self.frame.steer_rad),
+            gyro_v: match fx.gyro {
+                None => volts,
+                Some(GyroOverride::Silent) => f64::NAN,
+                Some(GyroOverride::Pinned(rail)) => self.gyro.rail_v(rail),
+            },
+            compass_rad: self.compass.sample(self.frame_index, sensed_heading),
             battery_v: self.battery.voltage(),
         };
+        self.frame_delay = fx.delay;
         self.frame_index += 1;
         frame
     }
 
+    /// Attaches `schedule` (replacing any earlier one): its faults act on the frames
+    /// [`step`](Self::step) and [`step_actuators`](Self::step_actuators) produce from
+    /// now on (the frame already taken is left as it is). Refused when a fault names a
+    /// wheel the vehicle does not have, an encoder fault a wheel without an encoder, or
+    /// a motor fault a wheel without a motor.
+    pub fn set_faults(&mut self, schedule: FaultSchedule) -> Result<()> {
+        self.faults.attach(&self.vehicle, schedule)
+    }
+
+    /// The scheduled faults active at the current frame, in schedule order.
+    pub fn active_faults(&self) -> impl Iterator<Item = &Fault> + '_ {
+        self.faults.active(self.frame.time)
+    }
+
+    /// How late the current frame is delivered (`frame_late` faults; zero otherwise):
+    /// an onboard runtime's backend holds the frame back this long. Its contents and
+    /// timestamp are those of an on-time frame.
+    pub fn frame_delay(&self) -> Duration {
+        self.frame_delay
+    }
+
     /// Advances one sensor period under `command` and returns the new frame. The
-    /// command is clamped to the vehicle's limits, as its controller would.
+    /// vehicle's controller clamps the command to its limits and applies the wheel law
+    /// at the steering sensor's last reading ([`ActuatorCommand::from_drive`]).
     pub fn step(&mut self, command: &DriveCommand) -> &SensorFrame {
-        let v = &self.vehicle;
-        let speed = clamp_or_zero(command.front_speed_m_s, v.top_speed_m_s());
-        let phi = clamp_or_zero(command.steer_rad, v.max_steer_rad());
-        let wheels = wheel_commands(v, self.law, speed, self.frame.steer_rad);
-        for (s, c) in self.set_points.iter_mut().zip(wheels.values()) {
-            *s = c.speed_rad_s;
+        let actuators =
+            ActuatorCommand::from_drive(&self.vehicle, self.law, command, self.frame.steer_rad);
+        self.step_actuators(&actuators)
+    }
+
+    /// Advances one sensor period with the actuators driven by `actuators` (what an
+    /// onboard runtime sends over the bus) and returns the new frame. Set-points and
+    /// steering are clamped as the motor controllers would; a non-finite one is 0.
+    pub fn step_actuators(&mut self, actuators: &ActuatorCommand) -> &SensorFrame {
+        let phi = clamp_or_zero(actuators.steer_rad, self.vehicle.max_steer_rad());
+        for (s, (_, w)) in self
+            .set_points
+            .iter_mut()
+            .zip(actuators.wheel_speed_rad_s.iter())
+        {
+            *s = if actuators.brake {
+                0.0
+            } else {
+                clamp_or_zero(w, f64::MAX)
+            };
         }
+        // A motor fault holds over the whole period that begins inside its window.
+        self.dynamics
+            .set_failed_motors(self.faults.failed_motors(self.frame.time));
         let mut energy = 0.0;
         for _ in 0..self.substeps {
             self.dynamics
@@ -239,13 +309,5 @@ impl Simulator {
     /// Mechanical power of all motors over the last physics step, W.
     pub fn motor_power_w(&self) -> f64 {
         self.dynamics.motor_power
-    }
-}
-
-fn clamp_or_zero(value: f64, limit: f64) -> f64 {
-    if value.is_finite() {
-        value.clamp(-limit, limit)
-    } else {
-        0.0
     }
 }

@@ -1,0 +1,123 @@
+//! The procedures a runtime can run, each compiled and verified before the loop starts:
+//! a procedure that fails the checker is refused, so the vehicle only ever runs
+//! automata whose properties hold.
+
+use crate::error::{Result, RuntimeError};
+use crate::laws::ScriptLaw;
+use crate::procedure::{shipped, Automaton, Description, TaskKind};
+use crate::task::ScriptTask;
+use crate::verify::check;
+use odocab_model::Vehicle;
+use odocab_sim::SCENARIOS;
+
+/// Named, verified automata.
+#[derive(Clone, Debug)]
+pub struct Catalogue {
+    entries: Vec<(&'static str, Automaton)>,
+}
+
+impl Catalogue {
+    /// Every shipped procedure.
+    pub fn shipped() -> Result<Catalogue> {
+        let mut c = Catalogue {
+            entries: Vec::new(),
+        };
+        for name in shipped::names() {
+            c.insert(name, shipped::automaton(name)?)?;
+        }
+        Ok(c)
+    }
+
+    /// Adds a procedure from a file's description (it may include shipped ones),
+    /// under its own name; refused unless every property holds.
+    pub fn add(&mut self, description: &Description) -> Result<usize> {
+        let automaton = Automaton::compile(description, &shipped::description)?;
+        // Names live as long as the process: a catalogue is built once at start.
+        let name: &'static str = Box::leak(description.name.clone().into_boxed_str());
+        self.insert(name, automaton)
+    }
+
+    fn insert(&mut self, name: &'static str, automaton: Automaton) -> Result<usize> {
+        let verdict = check(&automaton);
+        if let Some(c) = verdict.checks.iter().find(|c| !c.holds) {
+            return Err(RuntimeError::Procedure(format!(
+                "{name}: fails the check {} (odocab procedure check shows why)",
+                c.property
+            )));
+        }
+        for step in &automaton.steps {
+            for t in &step.tasks {
+                if let TaskKind::Script(s) = t {
+                    if !SCENARIOS.iter().any(|x| x.name == s) {
+                        return Err(RuntimeError::Procedure(format!(
+                            "{name}: no scenario {s:?}"
+                        )));
+                    }
+                }
+            }
+        }
+        self.entries.retain(|(n, _)| *n != name);
+        self.entries.push((name, automaton));
+        Ok(self.entries.len() - 1)
+    }
+
+    /// The index of a procedure.
+    pub fn index(&self, name: &str) -> Option<usize> {
+        self.entries.iter().position(|(n, _)| *n == name)
+    }
+
+    /// The name of a procedure.
+    pub fn name(&self, index: usize) -> Option<&'static str> {
+        self.entries.get(index).map(|(n, _)| *n)
+    }
+
+    /// A procedure.
+    pub fn get(&self, index: usize) -> Option<&Automaton> {
+        self.entries.get(index).map(|(_, a)| a)
+    }
+
+    /// A procedure, or the first one for an index out of range (never, for an index
+    /// the catalogue gave).
+    pub(crate) fn automaton(&self, index: usize) -> &Automaton {
+        let i = if index < self.entries.len() { index } else { 0 };
+        &self.entries[i].1
+    }
+
+    /// How many.
+    pub fn len(&self) -> usize {
+        self.entries.len()
+    }
+
+    /// Whether there are none.
+    pub fn is_empty(&self) -> bool {
+        self.entries.is_empty()
+    }
+
+    /// Every (name, automaton).
+    pub fn iter(&self) -> impl Iterator<Item = (&'static str, &Automaton)> {
+        self.entries.iter().map(|(n, a)| (*n, a))
+    }
+
+    /// One script task per scenario any procedure plays, its script built for
+    /// `vehicle` (before the loop: building a script allocates).
+    pub fn scripts(&self, vehicle: &Vehicle) -> Result<Vec<ScriptTask>> {
+        let mut tasks: Vec<ScriptTask> = Vec::new();
+        for s in SCENARIOS {
+            let used = self.entries.iter().any(|(_, a)| {
+                a.steps
+                    .iter()
+                    .any(|st| st.tasks.contains(&TaskKind::Script(s.name.to_string())))
+            });
+            if used {
+                let script = s
+                    .script(vehicle)
+                    .map_err(|e| RuntimeError::Procedure(format!("script {}: {e}", s.name)))?;
+                tasks.push(ScriptTask {
+                    scenario: s.name,
+                    law: ScriptLaw::new(script),
+                });
+            }
+        }
+        Ok(tasks)
+    }
+}

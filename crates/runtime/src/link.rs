@@ -1,0 +1,146 @@
+//! The remote station's link to the onboard loop: requests go through a bounded
+//! channel drained without blocking at the start of every tick; events come back
+//! through another, dropped (and counted) when no one reads them.
+
+use crate::event::Event;
+use crate::exception::Level;
+use crate::procedure::Outcome;
+
+use odocab_model::{DriveCommand, Time};
+use serde::Serialize;
+use std::sync::mpsc::{sync_channel, Receiver, SyncSender, TrySendError};
+
+/// What the remote station (dashboard, bridge, test) can ask of the vehicle.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Request {
+    /// The driver's command; `seq` must increase (older ones are dropped).
+    Drive {
+        /// The driver's sequence number.
+        seq: u64,
+        /// v_F and φ.
+        command: DriveCommand,
+    },
+    /// The driver lets go: the vehicle brakes.
+    Release,
+    /// Emergency stop: latches until `Reset`.
+    Estop,
+    /// Clears a latched e-stop (the server checks it comes from the driver).
+    Reset,
+    /// A controlled stop of the running procedure.
+    Stop,
+    /// Start a procedure (index in the catalogue) once the vehicle is braked at rest.
+    Procedure(usize),
+}
+
+/// What the onboard loop tells its readers.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Notice {
+    /// An exception was raised.
+    Exception {
+        /// Runtime time, s.
+        t_s: f64,
+        /// Which.
+        event: Event,
+        /// Its level.
+        level: Level,
+    },
+    /// A procedure started.
+    ProcedureStarted {
+        /// Runtime time, s.
+        t_s: f64,
+        /// Its name.
+        name: &'static str,
+    },
+    /// A procedure moved to another step (or to its controlled stop).
+    Step {
+        /// Runtime time, s.
+        t_s: f64,
+        /// The procedure's name.
+        name: &'static str,
+        /// The step's index in the compiled procedure; `None`: the controlled stop.
+        step: Option<u16>,
+        /// The event that moved it (none for an await that was met).
+        cause: Option<Event>,
+    },
+    /// A procedure ended.
+    ProcedureEnded {
+        /// Runtime time, s.
+        t_s: f64,
+        /// Its name.
+        name: &'static str,
+        /// How.
+        outcome: Outcome,
+    },
+    /// A request was refused.
+    Refused {
+        /// Runtime time, s.
+        t_s: f64,
+        /// Why.
+        reason: &'static str,
+    },
+    /// The e-stop latch was cleared.
+    EstopReset {
+        /// Runtime time, s.
+        t_s: f64,
+    },
+}
+
+/// Queue lengths: a tick drains at most `REQUESTS` requests; `NOTICES` notices wait.
+const REQUESTS: usize = 256;
+const NOTICES: usize = 1024;
+
+/// The remote side: sends requests, reads notices.
+#[derive(Debug)]
+pub struct Station {
+    /// Requests to the vehicle.
+    pub requests: SyncSender<Request>,
+    /// Notices from the vehicle.
+    pub notices: Receiver<Notice>,
+}
+
+/// The onboard side.
+#[derive(Debug)]
+pub struct Onboard {
+    requests: Receiver<Request>,
+    notices: SyncSender<Notice>,
+    /// Notices dropped because no one read them.
+    pub dropped: u64,
+}
+
+/// A connected pair.
+pub fn link() -> (Station, Onboard) {
+    let (rq_tx, rq_rx) = sync_channel(REQUESTS);
+    let (nt_tx, nt_rx) = sync_channel(NOTICES);
+    (
+        Station {
+            requests: rq_tx,
+            notices: nt_rx,
+        },
+        Onboard {
+            requests: rq_rx,
+            notices: nt_tx,
+            dropped: 0,
+        },
+    )
+}
+
+impl Onboard {
+    /// The next waiting request, without blocking.
+    pub fn try_request(&self) -> Option<Request> {
+        self.requests.try_recv().ok()
+    }
+
+    /// Sends a notice, never blocking: a full or closed queue counts a drop.
+    pub fn notify(&mut self, notice: Notice) {
+        match self.notices.try_send(notice) {
+            Ok(()) => {}
+            Err(TrySendError::Full(_) | TrySendError::Disconnected(_)) => self.dropped += 1,
+        }
+    }
+}
+
+/// Seconds of a runtime time, for notices.
+pub fn secs(t: Time) -> f64 {
+    t.as_secs_f64()
+}
