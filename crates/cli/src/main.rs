@@ -2,7 +2,9 @@
 //! done by the library crates.
 
 mod kinematics;
+mod procedure;
 mod scenario;
+mod sim;
 mod vehicle_arg;
 
 use clap::{Parser, Subcommand};
@@ -22,6 +24,12 @@ enum Command {
     Kinematics(kinematics::Args),
     /// Test runs on the simulator: every estimator's end errors over seeded runs.
     Scenario(scenario::Args),
+    /// The simulated vehicle under its onboard runtime (procedures, watchdog,
+    /// estimators) in real time. Example: odocab sim --headless --procedure circles50
+    Sim(sim::Args),
+    /// Check the procedures' automata exhaustively, or draw one.
+    /// Example: odocab procedure check
+    Procedure(procedure::Args),
 }
 
 fn main() -> ExitCode {
@@ -47,6 +55,12 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Kinematics(args) => kinematics::run(&args),
         Command::Scenario(args) => scenario::run(&args),
+        Command::Sim(args) => sim::run(&args),
+        Command::Procedure(args) => match procedure::run(&args) {
+            Ok(true) => Ok(()),
+            Ok(false) => return ExitCode::from(1),
+            Err(e) => Err(e),
+        },
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

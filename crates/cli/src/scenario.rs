@@ -98,7 +98,7 @@ fn calibration_line(drive: &CalibrationDrive, fit: Option<&OdometryFit>) -> Stri
     }
 }
 
-fn load_settings(path: Option<&str>) -> Result<SimSettings> {
+pub fn load_settings(path: Option<&str>) -> Result<SimSettings> {
     let Some(path) = path else {
         return Ok(SimSettings::default());
     };
@@ -151,7 +151,8 @@ pub fn run(args: &Args) -> Result<()> {
     Ok(())
 }
 
-fn document(v: &Vehicle, args: &Args, s: Scenario, results: &[RunResult], sum: &Summary) -> Value {
+/// Each estimator's summary, keyed by name (also `odocab sim --headless --json`'s).
+pub fn estimators_document(sum: &Summary) -> Value {
     let mut estimators = Map::new();
     for e in &sum.estimators {
         estimators.insert(
@@ -170,6 +171,11 @@ fn document(v: &Vehicle, args: &Args, s: Scenario, results: &[RunResult], sum: &
             }),
         );
     }
+    Value::Object(estimators)
+}
+
+fn document(v: &Vehicle, args: &Args, s: Scenario, results: &[RunResult], sum: &Summary) -> Value {
+    let estimators = estimators_document(sum);
     let per_run: Vec<Value> = results
         .iter()
         .map(|r| {

@@ -56,6 +56,14 @@ fn relative(a: Pose2, b: Pose2) -> Pose2 {
 }
 
 impl Track {
+    /// A track with room for `samples` samples (no reallocation while recording).
+    pub fn with_capacity(samples: usize) -> Track {
+        Track {
+            samples: Vec::with_capacity(samples),
+            ..Track::default()
+        }
+    }
+
     /// Records one sample at `time_s`, `distance_m` along the true path.
     pub fn record(&mut self, time_s: f64, distance_m: f64, truth: Pose2, estimate: &Estimate) {
         self.samples.push(Sample {

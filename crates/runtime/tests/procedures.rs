@@ -96,10 +96,12 @@ fn a_fatal_exception_merely_reported_breaks_fatal_brakes() {
 
 #[test]
 fn a_stop_request_ignored_everywhere_breaks_always_ends() {
-    let v = check(&compiled(&manual_with(
-        Event::StopRequest,
-        Handling::Report,
-    )));
+    // Manual driving with its limits restarting the task (as shipped) and stop
+    // requests ignored: nothing but an emergency can end it.
+    let d = manual_with(Event::StopRequest, Handling::Report)
+        .rule(Event::SteerOverLimit, Handling::Restart)
+        .rule(Event::SpeedOverLimit, Handling::Restart);
+    let v = check(&compiled(&d));
     assert!(failing(&v).contains(&"always_ends"), "{:?}", v.checks);
 }
 

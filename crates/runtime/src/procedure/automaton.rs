@@ -331,7 +331,7 @@ impl Automaton {
             return r;
         }
         if let Some(a) = s.awaits {
-            if satisfied(a, context) || relevant.contains(a) {
+            if satisfied(a, context) || (!is_condition(a) && relevant.contains(a)) {
                 r.cause = Some(a);
                 self.enter(&mut r, step + 1, 0);
             }
@@ -415,6 +415,15 @@ impl Automaton {
             h => self.apply(r, step, h, depth),
         }
     }
+}
+
+/// Whether an event is a condition of the context (a level, read from the context
+/// once the tick's events updated it) rather than an occurrence.
+fn is_condition(event: Event) -> bool {
+    matches!(
+        event,
+        Event::DriverLive | Event::DriverLost | Event::AtRest | Event::Moving
+    )
 }
 
 /// Whether an await's condition holds in `context` (events that are not conditions

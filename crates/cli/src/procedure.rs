@@ -1,0 +1,129 @@
+//! `odocab procedure`: the procedures' automata explored and checked, or drawn.
+
+use anyhow::{bail, Context, Result};
+use odocab_runtime::procedure::{shipped, Automaton, Description};
+use odocab_runtime::verify::{check, dot};
+use std::io::Write;
+
+/// Arguments of `odocab procedure`.
+#[derive(clap::Args)]
+pub struct Args {
+    #[command(subcommand)]
+    action: Action,
+}
+
+#[derive(clap::Subcommand)]
+enum Action {
+    /// Explore every reachable state and check the four properties (no deadlock,
+    /// always ends, fatal brakes, live source). Exit status 1 when one fails.
+    ///
+    /// Example: odocab procedure check manual
+    Check {
+        /// A shipped procedure's name or a procedure file (TOML); all shipped ones
+        /// when omitted.
+        name: Option<String>,
+        /// Print one JSON document.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Draw the automaton as Graphviz DOT on stdout, and as SVG with --svg where `dot`
+    /// is installed.
+    ///
+    /// Example: odocab procedure show manual --svg manual.svg
+    Show {
+        /// A shipped procedure's name or a procedure file (TOML).
+        name: String,
+        /// Also write an SVG (needs Graphviz's `dot`).
+        #[arg(long, value_name = "FILE")]
+        svg: Option<String>,
+    },
+}
+
+/// A shipped procedure, or one read from a file.
+pub fn load(name: &str) -> Result<Automaton> {
+    if let Some(d) = shipped::description(name) {
+        return Ok(Automaton::compile(&d, &shipped::description)?);
+    }
+    if !name.ends_with(".toml") && !std::path::Path::new(name).exists() {
+        bail!(
+            "no procedure {name:?}: expected one of {} or a procedure file",
+            shipped::names().join(", ")
+        );
+    }
+    let text = std::fs::read_to_string(name).with_context(|| format!("cannot read {name}"))?;
+    let d = Description::from_toml(&text).with_context(|| name.to_string())?;
+    Automaton::compile(&d, &shipped::description).with_context(|| name.to_string())
+}
+
+/// Runs the command; `Ok(false)` when a property failed.
+pub fn run(args: &Args) -> Result<bool> {
+    let mut out = std::io::stdout().lock();
+    match &args.action {
+        Action::Check { name, json } => {
+            let names: Vec<String> = match name {
+                Some(n) => vec![n.clone()],
+                None => shipped::names().into_iter().map(String::from).collect(),
+            };
+            let mut all = true;
+            let mut docs = Vec::new();
+            for n in &names {
+                let a = load(n)?;
+                let v = check(&a);
+                all &= v.holds();
+                if *json {
+                    docs.push(serde_json::json!({ "procedure": a.name, "verdict": v }));
+                    continue;
+                }
+                writeln!(
+                    out,
+                    "{}: {} states, {} transitions explored; positions: {}",
+                    a.name,
+                    v.states,
+                    v.transitions,
+                    v.positions.join(", ")
+                )?;
+                for c in &v.checks {
+                    writeln!(
+                        out,
+                        "  {:<13} {}",
+                        c.property,
+                        if c.holds { "holds" } else { "FAILS" }
+                    )?;
+                    for line in &c.counterexample {
+                        writeln!(out, "      {line}")?;
+                    }
+                }
+            }
+            if *json {
+                writeln!(out, "{}", serde_json::to_string_pretty(&docs)?)?;
+            }
+            Ok(all)
+        }
+        Action::Show { name, svg } => {
+            let a = load(name)?;
+            let text = dot(&a, &a.name);
+            out.write_all(text.as_bytes())?;
+            if let Some(path) = svg {
+                write_svg(&text, path)?;
+            }
+            Ok(true)
+        }
+    }
+}
+
+fn write_svg(text: &str, path: &str) -> Result<()> {
+    let mut child = std::process::Command::new("dot")
+        .args(["-Tsvg", "-o", path])
+        .stdin(std::process::Stdio::piped())
+        .spawn()
+        .context("--svg needs Graphviz's dot (apt-get install graphviz)")?;
+    child
+        .stdin
+        .take()
+        .context("dot's input")?
+        .write_all(text.as_bytes())?;
+    if !child.wait()?.success() {
+        bail!("dot failed to write {path}");
+    }
+    Ok(())
+}

@@ -1,0 +1,298 @@
+//! `odocab sim`: the simulated vehicle under its onboard runtime, in real time.
+
+use crate::procedure::load;
+use crate::scenario::{estimators_document, load_settings};
+use crate::vehicle_arg::load_vehicle;
+use anyhow::{bail, Context, Result};
+use odocab_eval::filter::Calibration;
+use odocab_eval::metrics::Track;
+use odocab_eval::registry::estimators;
+use odocab_eval::sim::{FaultSchedule, Simulator};
+use odocab_eval::{summarize, CalibrationDrive, EndError, RunResult};
+use odocab_model::WheelLaw;
+use odocab_runtime::link::link;
+use odocab_runtime::{
+    enter_realtime, telemetry, Catalogue, Clock, Event, Executor, ExecutorSettings, LockstepClock,
+    Pace, Runtime, RuntimeSettings, SimBackend, WallClock,
+};
+use serde_json::json;
+use std::io::Write;
+use std::ops::ControlFlow;
+
+/// Arguments of `odocab sim`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// Run without the dashboard and print the runtime's statistics at the end.
+    #[arg(long)]
+    headless: bool,
+    /// The procedure to run: a shipped one (see --list-procedures) or a file.
+    #[arg(long, default_value = "manual")]
+    procedure: String,
+    /// How long to run, s. Default: until the procedure ends (10 s for manual).
+    #[arg(long)]
+    duration: Option<f64>,
+    /// Faults to inject: a TOML schedule (see config/faults-example.toml).
+    #[arg(long, value_name = "FILE")]
+    faults: Option<String>,
+    /// A fault to inject, e.g. encoder_dropout:rl@10+5 (repeatable).
+    #[arg(long, value_name = "SPEC")]
+    fault: Vec<String>,
+    /// The simulated run's seed.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Vehicle: a TOML file, or a shipped vehicle (cycab, car, tricycle).
+    #[arg(long, value_name = "FILE")]
+    config: Option<String>,
+    /// Simulator settings (TOML, see config/sim.toml).
+    #[arg(long, value_name = "FILE")]
+    sim_config: Option<String>,
+    /// Wheel speed law: separate (the seed's) or uniform.
+    #[arg(long, default_value = "separate")]
+    wheel_law: WheelLaw,
+    /// The estimators' calibration: drive (fitted to surveyed runs first) or nominal.
+    #[arg(long, default_value = "drive")]
+    calibration: String,
+    /// Lockstep with the simulator, as fast as possible, instead of real time.
+    #[arg(long)]
+    lockstep: bool,
+    /// Print one JSON document.
+    #[arg(long)]
+    json: bool,
+    /// List the shipped procedures and exit.
+    #[arg(long)]
+    list_procedures: bool,
+}
+
+/// Runs the command.
+pub fn run(args: &Args) -> Result<()> {
+    let mut out = std::io::stdout().lock();
+    if args.list_procedures {
+        for (name, a) in Catalogue::shipped()?.iter() {
+            writeln!(out, "{name:<12} {}", a.about)?;
+        }
+        return Ok(());
+    }
+    if !args.headless {
+        bail!("the dashboard is not built yet: run with --headless");
+    }
+    let vehicle = load_vehicle(args.config.as_deref())?;
+    let settings = load_settings(args.sim_config.as_deref())?;
+    let mut sim = Simulator::new(&vehicle, &settings, args.wheel_law, args.seed)?;
+    sim.set_faults(load_faults(args)?)?;
+    let calibration = match args.calibration.as_str() {
+        "nominal" => Calibration::nominal(&vehicle),
+        "drive" => {
+            CalibrationDrive::default()
+                .calibrate(&vehicle, &settings, args.wheel_law)?
+                .1
+        }
+        other => bail!("--calibration {other:?}: expected drive or nominal"),
+    };
+    let mut catalogue = Catalogue::shipped()?;
+    let index = match catalogue.index(&args.procedure) {
+        Some(i) => i,
+        None => {
+            // Not a shipped name: a procedure file, checked as it is added.
+            load(&args.procedure)?;
+            let text = std::fs::read_to_string(&args.procedure)?;
+            let d = odocab_runtime::procedure::Description::from_toml(&text)?;
+            catalogue.add(&d).with_context(|| args.procedure.clone())?
+        }
+    };
+    let duration = match args.duration {
+        Some(d) if d.is_finite() && d > 0.0 => d,
+        Some(d) => bail!("--duration {d}: expected a positive number of seconds"),
+        None if args.procedure == "manual" => 10.0,
+        None => 3600.0,
+    };
+    let est = estimators(&calibration, &sim)?;
+    let names: Vec<&'static str> = est.iter().map(|e| e.name()).collect();
+    let (station, onboard) = link();
+    let (writer, _reader) = telemetry();
+    let runtime_settings = RuntimeSettings {
+        law: args.wheel_law,
+        exit_when_ended: true,
+        ..RuntimeSettings::default()
+    };
+    let pace = if args.lockstep {
+        Pace::Lockstep
+    } else {
+        Pace::Wall
+    };
+    let mut runtime = Runtime::new(
+        SimBackend::new(sim, pace),
+        runtime_settings,
+        catalogue,
+        index,
+        est,
+        onboard,
+        writer,
+    )?;
+    let realtime = (!args.lockstep).then(|| enter_realtime(50));
+    for w in realtime.iter().flat_map(|r| r.warnings.iter()) {
+        eprintln!("warning: {w}");
+    }
+    let last_tick = (duration / runtime_settings.period.as_secs_f64()).ceil() as u64;
+    let samples = (last_tick / 50 + 2) as usize;
+    let mut tracks: Vec<Track> = names
+        .iter()
+        .map(|_| Track::with_capacity(samples))
+        .collect();
+    let executor_settings = ExecutorSettings::default();
+    let observe = |runtime: &Runtime<SimBackend>, tracks: &mut [Track], index: u64| {
+        if index % 50 == 0 {
+            let truth = runtime.backend().simulator().truth();
+            for (t, e) in tracks.iter_mut().zip(runtime.estimators()) {
+                t.record(
+                    truth.time.as_secs_f64(),
+                    truth.path_length_m,
+                    truth.pose,
+                    &e.estimate(),
+                );
+            }
+        }
+    };
+    let mut cycle = |tick: &odocab_runtime::Tick| {
+        let flow = runtime.tick(tick);
+        observe(&runtime, &mut tracks, tick.index);
+        if tick.index >= last_tick {
+            ControlFlow::Break(())
+        } else {
+            flow
+        }
+    };
+    let stats = if args.lockstep {
+        run_on(LockstepClock::new(), executor_settings, &mut cycle)?
+    } else {
+        run_on(WallClock::new()?, executor_settings, &mut cycle)?
+    };
+    drop(station);
+    let truth = runtime.backend().simulator().truth();
+    let result = RunResult {
+        seed: args.seed,
+        distance_m: truth.path_length_m,
+        duration_s: truth.time.as_secs_f64(),
+        truth_end: truth.pose,
+        end_errors: runtime
+            .estimators()
+            .iter()
+            .map(|e| (e.name(), EndError::between(e.estimate().pose, truth.pose)))
+            .collect(),
+        metrics: tracks.iter().map(Track::metrics).collect(),
+    };
+    let summary = summarize(std::slice::from_ref(&result));
+    let rs = runtime.stats();
+    let (_, state) = runtime.procedure();
+    let outcome = match state.position {
+        odocab_runtime::procedure::Position::Ended(o) => format!("{o:?}").to_lowercase(),
+        _ => "running (stopped at --duration)".to_string(),
+    };
+    let by_event: serde_json::Map<String, serde_json::Value> = Event::ALL
+        .iter()
+        .filter(|e| e.level().is_some() && rs.by_event[**e as usize] > 0)
+        .map(|e| (e.name().to_string(), json!(rs.by_event[*e as usize])))
+        .collect();
+    let jitter = stats.jitter;
+    if args.json {
+        let doc = json!({
+            "procedure": args.procedure,
+            "vehicle": vehicle.name(),
+            "seed": args.seed,
+            "clock": if args.lockstep { "lockstep" } else { "wall" },
+            "realtime": realtime.as_ref().map(|r| json!({
+                "fifo_priority": r.fifo_priority, "memory_locked": r.memory_locked,
+            })),
+            "duration_s": result.duration_s,
+            "distance_m": result.distance_m,
+            "outcome": outcome,
+            "cycles": stats.cycles,
+            "deadline_misses": stats.deadline_misses,
+            "jitter_us": { "p50": jitter.p50_us, "p99": jitter.p99_us, "max": jitter.max_us },
+            "compute_us": { "p50": stats.compute.p50_us, "p99": stats.compute.p99_us, "max": stats.compute.max_us },
+            "exceptions": { "type1": rs.exceptions[0], "type2": rs.exceptions[1], "type3": rs.exceptions[2], "by_event": by_event },
+            "estimators": estimators_document(&summary),
+        });
+        writeln!(out, "{}", serde_json::to_string_pretty(&doc)?)?;
+        return Ok(());
+    }
+    writeln!(
+        out,
+        "sim: procedure {} on {}, seed {}, {} clock; ended: {outcome}",
+        args.procedure,
+        vehicle.name(),
+        args.seed,
+        if args.lockstep { "lockstep" } else { "wall" }
+    )?;
+    writeln!(
+        out,
+        "{:.1} s, {:.2} m: {} cycles, {} deadline misses, jitter p50 {:.1} µs p99 {:.1} µs max {:.1} µs, compute p99 {:.1} µs",
+        result.duration_s,
+        result.distance_m,
+        stats.cycles,
+        stats.deadline_misses,
+        jitter.p50_us,
+        jitter.p99_us,
+        jitter.max_us,
+        stats.compute.p99_us
+    )?;
+    writeln!(
+        out,
+        "exceptions: type 1 {}, type 2 {}, type 3 {} {}",
+        rs.exceptions[0],
+        rs.exceptions[1],
+        rs.exceptions[2],
+        serde_json::Value::Object(by_event)
+    )?;
+    writeln!(
+        out,
+        "{:<12} {:>8} {:>8} {:>8} {:>8}",
+        "estimator", "x m", "y m", "θ °", "ATE m"
+    )?;
+    for e in &summary.estimators {
+        writeln!(
+            out,
+            "{:<12} {:>8.3} {:>8.3} {:>8.2} {:>8.3}",
+            e.name,
+            e.end_error.x_m,
+            e.end_error.y_m,
+            e.end_error.theta_rad.to_degrees(),
+            e.ate_m.median
+        )?;
+    }
+    Ok(())
+}
+
+/// The statistics the executor's run gives, in µs.
+struct RunFigures {
+    cycles: u64,
+    deadline_misses: u64,
+    jitter: odocab_runtime::LatencySummary,
+    compute: odocab_runtime::LatencySummary,
+}
+
+fn run_on<C: Clock>(
+    clock: C,
+    settings: ExecutorSettings,
+    cycle: &mut dyn FnMut(&odocab_runtime::Tick) -> ControlFlow<()>,
+) -> Result<RunFigures> {
+    let mut executor = Executor::new(clock, settings)?;
+    let stats = executor.run(cycle);
+    Ok(RunFigures {
+        cycles: stats.cycles,
+        deadline_misses: stats.deadline_misses,
+        jitter: stats.jitter.summary_us(),
+        compute: stats.compute.summary_us(),
+    })
+}
+
+fn load_faults(args: &Args) -> Result<FaultSchedule> {
+    let mut faults = Vec::new();
+    if let Some(path) = &args.faults {
+        let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {path}"))?;
+        let file = FaultSchedule::from_toml(&text).with_context(|| path.clone())?;
+        faults.extend_from_slice(file.faults());
+    }
+    let specs = FaultSchedule::from_specs(args.fault.iter().map(String::as_str))?;
+    faults.extend_from_slice(specs.faults());
+    Ok(FaultSchedule::new(faults)?)
+}
