@@ -89,6 +89,7 @@ pub enum Notice {
 /// Queue lengths: a tick drains at most `REQUESTS` requests; `NOTICES` notices wait.
 const REQUESTS: usize = 256;
 const NOTICES: usize = 1024;
+const ACKS: usize = 64;
 
 /// The remote side: sends requests, reads notices.
 #[derive(Debug)]
@@ -97,6 +98,9 @@ pub struct Station {
     pub requests: SyncSender<Request>,
     /// Notices from the vehicle.
     pub notices: Receiver<Notice>,
+    /// The sequence number of each driver command as it first reaches the actuators
+    /// (for command-to-actuator latency; dropped when no one reads).
+    pub actuated: Receiver<u64>,
 }
 
 /// The onboard side.
@@ -104,6 +108,7 @@ pub struct Station {
 pub struct Onboard {
     requests: Receiver<Request>,
     notices: SyncSender<Notice>,
+    actuated: SyncSender<u64>,
     /// Notices dropped because no one read them.
     pub dropped: u64,
 }
@@ -112,14 +117,17 @@ pub struct Onboard {
 pub fn link() -> (Station, Onboard) {
     let (rq_tx, rq_rx) = sync_channel(REQUESTS);
     let (nt_tx, nt_rx) = sync_channel(NOTICES);
+    let (ac_tx, ac_rx) = sync_channel(ACKS);
     (
         Station {
             requests: rq_tx,
             notices: nt_rx,
+            actuated: ac_rx,
         },
         Onboard {
             requests: rq_rx,
             notices: nt_tx,
+            actuated: ac_tx,
             dropped: 0,
         },
     )
@@ -129,6 +137,12 @@ impl Onboard {
     /// The next waiting request, without blocking.
     pub fn try_request(&self) -> Option<Request> {
         self.requests.try_recv().ok()
+    }
+
+    /// Acknowledges that the driver's command `seq` reached the actuators, never
+    /// blocking (an unread acknowledgement is simply lost).
+    pub fn actuated(&self, seq: u64) {
+        let _ = self.actuated.try_send(seq);
     }
 
     /// Sends a notice, never blocking: a full or closed queue counts a drop.

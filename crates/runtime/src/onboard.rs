@@ -51,6 +51,7 @@ pub struct RuntimeStats {
 struct Driver {
     command: DriveCommand,
     received: Time,
+    seq: u64,
 }
 
 /// The onboard runtime over a backend `B`.
@@ -76,6 +77,8 @@ pub struct Runtime<B: VehicleBackend> {
     compass: Option<f64>,
     in_force: DriveCommand,
     pending: Events,
+    actuated_seq: Option<u64>,
+    max_jitter_us: f64,
     previous: Events,
     stats: RuntimeStats,
 }
@@ -131,6 +134,8 @@ impl<B: VehicleBackend> Runtime<B> {
             compass: None,
             in_force: DriveCommand::default(),
             pending: Events::NONE,
+            actuated_seq: None,
+            max_jitter_us: 0.0,
             previous: Events::NONE,
             stats: RuntimeStats::default(),
         };
@@ -209,7 +214,8 @@ impl<B: VehicleBackend> Runtime<B> {
         self.react(frame.time, events);
         let command = self.compute(&frame, live);
         self.write(&frame, command);
-        self.publish(&frame, live);
+        self.announce_actuated(command.is_some());
+        self.publish(&frame, live, tick);
         self.stats.cycles += 1;
         let ended = matches!(self.state.position, Position::Ended(_));
         if ended && self.settings.exit_when_ended {
@@ -256,6 +262,7 @@ impl<B: VehicleBackend> Runtime<B> {
                     self.driver = Some(Driver {
                         command,
                         received: now,
+                        seq,
                     });
                 }
                 Request::Release => self.driver = None,
@@ -508,7 +515,21 @@ impl<B: VehicleBackend> Runtime<B> {
         }
     }
 
-    fn publish(&mut self, frame: &SensorFrame, live: bool) {
+    /// A driver's command reached the actuators for the first time: say so (the
+    /// station measures its command-to-actuator latency on it).
+    fn announce_actuated(&mut self, driving: bool) {
+        let by_driver = self.automaton().actuation(self.state) == Actuation::DriveByDriver;
+        if let (true, true, Some(d)) = (driving, by_driver, self.driver) {
+            if self.actuated_seq != Some(d.seq) {
+                self.actuated_seq = Some(d.seq);
+                self.link.actuated(d.seq);
+            }
+        }
+    }
+
+    fn publish(&mut self, frame: &SensorFrame, live: bool, tick: &Tick) {
+        let jitter_us = tick.jitter().as_nanos() as f64 * 1e-3;
+        self.max_jitter_us = self.max_jitter_us.max(jitter_us);
         let mut estimates = [None; MAX_ESTIMATORS];
         for (slot, e) in estimates.iter_mut().zip(&self.estimators) {
             let est = e.estimate();
@@ -540,6 +561,9 @@ impl<B: VehicleBackend> Runtime<B> {
             deadline_misses: self.stats.by_event[Event::DeadlineMiss as usize]
                 + self.stats.by_event[Event::DeadlinesMissed as usize],
             exceptions: self.stats.exceptions,
+            jitter_us,
+            max_jitter_us: self.max_jitter_us,
+            applied_seq: self.actuated_seq,
         };
         self.telemetry.write(t);
     }

@@ -57,6 +57,12 @@ pub struct Telemetry {
     pub deadline_misses: u64,
     /// Exceptions so far, by level (type 1, 2, 3).
     pub exceptions: [u64; 3],
+    /// This tick's start jitter, µs.
+    pub jitter_us: f64,
+    /// The largest start jitter so far, µs.
+    pub max_jitter_us: f64,
+    /// The sequence number of the driver's command last sent to the actuators.
+    pub applied_seq: Option<u64>,
 }
 
 impl Default for Telemetry {
@@ -79,6 +85,9 @@ impl Default for Telemetry {
             estimates: [None; MAX_ESTIMATORS],
             deadline_misses: 0,
             exceptions: [0; 3],
+            jitter_us: 0.0,
+            max_jitter_us: 0.0,
+            applied_seq: None,
         }
     }
 }
