@@ -45,7 +45,7 @@ impl Default for RuntimeSettings {
                 standstill_speed_m_s: 0.02,
                 standstill_time: Duration::from_millis(200),
                 encoder_timeout: Duration::from_millis(100),
-                encoder_stuck_time: Duration::from_millis(500),
+                encoder_stuck_distance_m: 0.5,
                 steer_mismatch_rad: 10f64.to_radians(),
                 steer_mismatch_time: Duration::from_millis(1000),
             },

@@ -18,9 +18,10 @@ pub struct WatchSettings {
     pub standstill_time: Duration,
     /// A rear encoder silent this long is a sensor fault (type 3).
     pub encoder_timeout: Duration,
-    /// A rear encoder that does not count for this long while the other one does is
-    /// stuck (type 3).
-    pub encoder_stuck_time: Duration,
+    /// A rear encoder that does not count while the other one's wheel rolls this far is
+    /// stuck (type 3), m. A distance, not a time: creeping at a count a second is not
+    /// a fault, and even the inner wheel of the tightest turn rolls a third as far.
+    pub encoder_stuck_distance_m: f64,
     /// A steering reading this far from the actuator's target …, rad
     pub steer_mismatch_rad: f64,
     /// … for this long is a steering fault (type 3).
@@ -41,7 +42,8 @@ pub struct Watch {
     filled: usize,
     totals: [i64; 2],
     silent_since: [Option<Time>; 2],
-    still_since: [Option<Time>; 2],
+    /// Counts of the other rear wheel since this one last counted.
+    other_travel: [i64; 2],
     slow_since: Option<Time>,
     steer_off_since: Option<Time>,
     gyro_lost: bool,
@@ -64,7 +66,7 @@ impl Watch {
             filled: 0,
             totals: [0; 2],
             silent_since: [None; 2],
-            still_since: [None; 2],
+            other_travel: [0; 2],
             slow_since: None,
             steer_off_since: None,
             gyro_lost: false,
@@ -99,7 +101,7 @@ impl Watch {
                 }
             }
         }
-        self.stuck(now, counted, raised);
+        self.stuck(counted, raised);
         self.window[self.head] = self.totals;
         self.times[self.head] = now;
         let oldest = if self.filled + 1 < WINDOW {
@@ -150,17 +152,17 @@ impl Watch {
         self.gyro_lost = gyro_lost;
     }
 
-    /// A rear counter frozen while the other one counts: stuck.
-    fn stuck(&mut self, now: Time, counted: [i64; 2], raised: &mut Events) {
+    /// A rear counter frozen while the other wheel rolls on: stuck.
+    fn stuck(&mut self, counted: [i64; 2], raised: &mut Events) {
         for i in 0..2 {
-            let other_moves = counted[1 - i] != 0;
-            if counted[i] == 0 && other_moves {
-                let since = *self.still_since[i].get_or_insert(now);
-                if now - since >= self.settings.encoder_stuck_time {
-                    raised.insert(Event::SensorFault);
-                }
-            } else if counted[i] != 0 {
-                self.still_since[i] = None;
+            if counted[i] != 0 {
+                self.other_travel[i] = 0;
+                continue;
+            }
+            self.other_travel[i] += counted[1 - i].abs();
+            let rolled = self.other_travel[i] as f64 * self.metres_per_count[1 - i];
+            if rolled >= self.settings.encoder_stuck_distance_m {
+                raised.insert(Event::SensorFault);
             }
         }
     }
