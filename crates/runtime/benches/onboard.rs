@@ -5,14 +5,15 @@
 //!
 //! `cargo bench -p odocab-runtime --bench onboard`
 
+#[path = "../tests/common/mod.rs"]
+mod common;
+
 use criterion::{criterion_group, criterion_main, Criterion};
 use odocab_eval::filter::Calibration;
-use odocab_eval::registry::estimators;
 use odocab_eval::sim::{scenario, SimSettings, Simulator};
 use odocab_eval::Experiment;
-use odocab_model::{Duration, Time, Vehicle, WheelLaw};
-use odocab_runtime::link::link;
-use odocab_runtime::{telemetry, Catalogue, Pace, Runtime, RuntimeSettings, SimBackend, Tick};
+use odocab_model::{Vehicle, WheelLaw};
+use odocab_runtime::{Catalogue, RuntimeSettings};
 use std::hint::black_box;
 
 const SCENARIO: &str = "slalom";
@@ -21,42 +22,13 @@ const SCENARIO: &str = "slalom";
 /// The catalogue is compiled and checked once outside (a vehicle does it at boot).
 fn runtime_run(vehicle: &Vehicle, settings: &SimSettings, catalogue: &Catalogue, seed: u64) -> u64 {
     let sim = Simulator::new(vehicle, settings, WheelLaw::Separate, seed).expect("sim");
-    let est = estimators(&Calibration::nominal(vehicle), &sim).expect("estimators");
-    let catalogue = catalogue.clone();
-    let index = catalogue.index(SCENARIO).expect("scenario");
-    let (_station, onboard) = link();
-    let (writer, _reader) = telemetry();
     let rs = RuntimeSettings {
         exit_when_ended: true,
         ..RuntimeSettings::default()
     };
-    let mut r = Runtime::new(
-        SimBackend::new(sim, Pace::Lockstep),
-        rs,
-        catalogue,
-        index,
-        est,
-        onboard,
-        writer,
-    )
-    .expect("runtime");
-    let period = Duration::from_millis(2).as_nanos();
-    let mut k = 0u64;
-    loop {
-        let deadline = Time::from_nanos(period * k as i64);
-        let tick = Tick {
-            index: k,
-            deadline,
-            started: deadline,
-            missed: 0,
-            consecutive_missed: 0,
-            miss_level: None,
-        };
-        k += 1;
-        if r.tick(&tick).is_break() {
-            return k;
-        }
-    }
+    let mut r = common::rig_in(catalogue.clone(), SCENARIO, sim, rs);
+    while r.tick().is_continue() {}
+    r.slot
 }
 
 fn bench(c: &mut Criterion) {

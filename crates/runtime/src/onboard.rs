@@ -186,6 +186,19 @@ impl<B: VehicleBackend> Runtime<B> {
         self.in_force
     }
 
+    /// Brakes the vehicle at once, outside the tick (the loop is ending: a shutdown):
+    /// the actuators get [`ActuatorCommand::braked`] once, the steering held where the
+    /// last frame saw it, and the command in force becomes a standstill.
+    pub fn brake(&mut self) -> Result<(), crate::BackendFault> {
+        let steer_rad = self.frame.map_or(0.0, |f| f.steer_rad);
+        let actuators = ActuatorCommand::braked(self.backend.vehicle(), steer_rad);
+        self.in_force = DriveCommand {
+            front_speed_m_s: 0.0,
+            steer_rad,
+        };
+        self.backend.write(&actuators)
+    }
+
     /// One tick. Breaks when the procedure has ended and the settings say to exit then.
     pub fn tick(&mut self, tick: &Tick) -> ControlFlow<()> {
         let mut events = std::mem::take(&mut self.pending);
@@ -236,16 +249,8 @@ impl<B: VehicleBackend> Runtime<B> {
             }
             Err(_) => {
                 events.insert(Event::SensorFault);
-                // The last frame stands in so the tick can still brake; with none yet,
-                // an empty one at the epoch.
-                self.frame.unwrap_or(SensorFrame {
-                    time: Time::ZERO,
-                    encoders: self.backend.vehicle().per_wheel(|_| None),
-                    steer_rad: 0.0,
-                    gyro_v: f64::NAN,
-                    compass_rad: None,
-                    battery_v: 0.0,
-                })
+                // The last frame stands in so the tick can still brake.
+                self.last_frame()
             }
         }
     }
@@ -424,17 +429,21 @@ impl<B: VehicleBackend> Runtime<B> {
         }
     }
 
-    fn inputs_now(&self) -> Inputs {
-        let frame = self.frame.unwrap_or(SensorFrame {
+    /// The last frame read; before any, an empty one at the epoch.
+    fn last_frame(&self) -> SensorFrame {
+        self.frame.unwrap_or(SensorFrame {
             time: Time::ZERO,
             encoders: self.backend.vehicle().per_wheel(|_| None),
             steer_rad: 0.0,
             gyro_v: f64::NAN,
             compass_rad: None,
             battery_v: 0.0,
-        });
+        })
+    }
+
+    fn inputs_now(&self) -> Inputs {
         Inputs {
-            frame,
+            frame: self.last_frame(),
             driver: self.driver.map(|d| d.command).unwrap_or_default(),
             in_force: self.in_force,
             speed_m_s: self.watch.speed_m_s(),
@@ -566,5 +575,96 @@ impl<B: VehicleBackend> Runtime<B> {
             applied_seq: self.actuated_seq,
         };
         self.telemetry.write(t);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::backend::{BackendFault, Pace, Reading, SimBackend};
+    use crate::link::link;
+    use crate::telemetry::telemetry;
+    use odocab_model::{Duration, Pose2, Vehicle, WheelLaw};
+    use odocab_sim::{SimSettings, Simulator};
+
+    /// The simulator, recording every actuator command written to it.
+    struct Recording {
+        sim: SimBackend,
+        writes: Vec<ActuatorCommand>,
+    }
+
+    impl VehicleBackend for Recording {
+        fn vehicle(&self) -> &odocab_model::Vehicle {
+            self.sim.vehicle()
+        }
+        fn read(&mut self) -> Result<Reading, BackendFault> {
+            self.sim.read()
+        }
+        fn write(&mut self, actuators: &ActuatorCommand) -> Result<(), BackendFault> {
+            self.writes.push(*actuators);
+            self.sim.write(actuators)
+        }
+        fn truth(&self) -> Option<Pose2> {
+            self.sim.truth()
+        }
+    }
+
+    #[test]
+    fn brake_writes_one_braked_command_after_driving() {
+        let vehicle = Vehicle::cycab();
+        let sim =
+            Simulator::new(&vehicle, &SimSettings::default(), WheelLaw::Separate, 1).expect("sim");
+        let catalogue = Catalogue::shipped().expect("catalogue");
+        let manual = catalogue.index("manual").expect("manual");
+        let (station, onboard) = link();
+        let (writer, _reader) = telemetry();
+        let backend = Recording {
+            sim: SimBackend::new(sim, Pace::Lockstep),
+            writes: Vec::new(),
+        };
+        let settings = RuntimeSettings::default();
+        let mut runtime = Runtime::new(
+            backend,
+            settings,
+            catalogue,
+            manual,
+            Vec::new(),
+            onboard,
+            writer,
+        )
+        .expect("runtime");
+        let period = settings.period.as_nanos();
+        for k in 0..500u64 {
+            station
+                .requests
+                .send(Request::Drive {
+                    seq: k + 1,
+                    command: DriveCommand {
+                        front_speed_m_s: 1.0,
+                        steer_rad: 0.1,
+                    },
+                })
+                .expect("runtime listening");
+            let deadline = Time::ZERO + Duration::from_nanos(period * k as i64);
+            let _ = runtime.tick(&Tick {
+                index: k,
+                deadline,
+                started: deadline,
+                missed: 0,
+                consecutive_missed: 0,
+                miss_level: None,
+            });
+        }
+        let driving = *runtime.backend().writes.last().expect("written");
+        assert!(!driving.brake && driving.wheel_speed_rad_s.values().iter().any(|w| *w > 0.0));
+        assert!(runtime.in_force().front_speed_m_s > 0.9);
+        let writes = runtime.backend().writes.len();
+        runtime.brake().expect("brake written");
+        let backend = runtime.backend();
+        assert_eq!(backend.writes.len(), writes + 1, "one write");
+        let braked = backend.writes[writes];
+        assert!(braked.brake);
+        assert!(braked.wheel_speed_rad_s.values().iter().all(|w| *w == 0.0));
+        assert_eq!(runtime.in_force().front_speed_m_s, 0.0);
     }
 }

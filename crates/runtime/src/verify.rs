@@ -288,12 +288,15 @@ pub fn dot<A: Checkable>(a: &A, name: &str) -> String {
         style.insert(from, a.actuation(s));
         for &(e, t) in g.edges.get(&s).into_iter().flatten() {
             let to = id(a.position(t), &mut nodes);
-            if to != from {
-                let cause = a.cause(s, e).map_or("tick", Event::name);
+            let cause = a.cause(s, e);
+            // A loop is drawn only when an event is handled in place (a restart).
+            if to != from || cause.is_some() {
+                let first = a.position(s) == "start";
+                let label = cause.map_or(if first { "start" } else { "tick" }, Event::name);
                 edges
                     .entry((from, to))
                     .or_default()
-                    .insert(cause.to_string());
+                    .insert(label.to_string());
             }
         }
     }

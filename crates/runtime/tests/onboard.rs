@@ -364,3 +364,40 @@ fn late_frames_are_type_1_exceptions() {
     assert_eq!(r.runtime.stats().by_event[Event::FrameLate as usize], 50);
     assert_eq!(r.runtime.stats().exceptions[2], 0);
 }
+
+#[test]
+fn consecutive_deadline_misses_are_fatal_and_a_single_one_is_reported() {
+    use odocab_model::Duration;
+    use odocab_runtime::{Level, Tick};
+    let mut r = rig("manual", 16);
+    let mut seq = 0;
+    r.drive_for(&mut seq, 500, 1.0, 0.0);
+    let late = |slot: u64, level| {
+        let deadline = Time::ZERO + Duration::from_nanos(2_000_000 * slot as i64);
+        Tick {
+            index: slot,
+            deadline,
+            started: deadline,
+            missed: 1,
+            consecutive_missed: 1,
+            miss_level: Some(level),
+        }
+    };
+    seq += 1;
+    r.drive(seq, 1.0, 0.0);
+    let _ = r.runtime.tick(&late(r.slot, Level::Handled));
+    r.slot += 1;
+    r.drive_for(&mut seq, 5, 1.0, 0.0);
+    assert_eq!(r.runtime.stats().by_event[Event::DeadlineMiss as usize], 1);
+    let (_, s) = r.runtime.procedure();
+    assert!(
+        !matches!(s.position, Position::Ended(_)),
+        "one miss is type 1"
+    );
+    let _ = r.runtime.tick(&late(r.slot, Level::Fatal));
+    r.slot += 1;
+    r.drive_for(&mut seq, 1500, 1.0, 0.0);
+    let (_, s) = r.runtime.procedure();
+    assert_eq!(s.position, Position::Ended(Outcome::Failed));
+    assert!(r.speed().abs() < 0.01, "{}", r.speed());
+}

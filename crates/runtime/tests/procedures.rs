@@ -206,3 +206,17 @@ fn the_drawing_has_every_position_and_labelled_edges() {
         assert!(text.contains(p), "{p} missing:\n{text}");
     }
 }
+
+#[test]
+fn the_shipped_hour_file_includes_mixed_twenty_times_and_holds() {
+    let text = include_str!("../../../config/procedures/hour.toml");
+    let d = Description::from_toml(text).expect("hour.toml");
+    let a = compiled(&d);
+    let scripts = a
+        .steps
+        .iter()
+        .filter(|s| s.tasks.contains(&TaskKind::Script("mixed".into())))
+        .count();
+    assert_eq!(scripts, 20);
+    assert!(check(&a).holds());
+}

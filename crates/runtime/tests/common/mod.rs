@@ -21,7 +21,21 @@ pub struct Rig {
 pub const PERIOD: Duration = Duration::from_millis(2);
 
 pub fn rig_with(procedure: &str, sim: Simulator, settings: RuntimeSettings) -> Rig {
-    let catalogue = Catalogue::shipped().expect("catalogue");
+    rig_in(
+        Catalogue::shipped().expect("catalogue"),
+        procedure,
+        sim,
+        settings,
+    )
+}
+
+/// A rig whose procedures come from `catalogue` (built once for many rigs).
+pub fn rig_in(
+    catalogue: Catalogue,
+    procedure: &str,
+    sim: Simulator,
+    settings: RuntimeSettings,
+) -> Rig {
     let index = catalogue.index(procedure).expect("procedure");
     let cal = Calibration::nominal(sim.vehicle());
     let est = estimators(&cal, &sim).expect("estimators");
