@@ -10,7 +10,9 @@
 //! (p50/p99/p99.9/max), compute time, and the drift after the run. Start jitter is
 //! `started − intended start`: the absolute slot `t0 + k·T` for the executor, the
 //! previous start plus T for the sleep loop (what it aims at). Drift is how far the last
-//! cycle's start is behind `first start + (cycles − 1)·T`. Definitions: `docs/runtime.md`.
+//! cycle's start is behind `first start + (cycles − 1)·T`. Host steal is the time a
+//! hypervisor took the loop's CPU away (10 ms resolution), to tell a virtual machine's
+//! stalls from the program's. Definitions: `docs/runtime.md`.
 //! `scripts/realtime-check.sh` runs this with the other core busy.
 
 use odocab_model::time::{Duration, Time};
@@ -75,7 +77,6 @@ fn parse_args() -> Result<Args, String> {
             }
             "--json" => args.json = true,
             "--no-realtime" => args.realtime = false,
-            "--help" | "-h" => return Err(USAGE.to_string()),
             other => return Err(format!("unknown argument {other:?}; {USAGE}")),
         }
     }
@@ -95,6 +96,9 @@ struct LoopResult {
     period_error_us: LatencySummary,
     compute_us: LatencySummary,
     drift_ms: f64,
+    /// Time the hypervisor took the loop's CPU away (a virtual machine's steal time),
+    /// during the loop; `None` where /proc does not tell or the thread changed CPU.
+    steal_ms: Option<f64>,
 }
 
 #[derive(Serialize)]
@@ -118,6 +122,35 @@ fn busy(clock: &mut WallClock, load: Duration) {
         }
     }
     black_box(x);
+}
+
+/// The steal time so far of the CPU this thread last ran on: (CPU, ms), from
+/// /proc/stat's `steal` column (in USER_HZ = 100 ticks).
+fn steal_on_this_cpu() -> Option<(usize, f64)> {
+    let own = std::fs::read_to_string("/proc/thread-self/stat").ok()?;
+    // Field 39, "processor", counted after the command name's closing parenthesis.
+    let cpu: usize = own
+        .rsplit_once(')')?
+        .1
+        .split_whitespace()
+        .nth(36)?
+        .parse()
+        .ok()?;
+    let all = std::fs::read_to_string("/proc/stat").ok()?;
+    let name = format!("cpu{cpu}");
+    let line = all
+        .lines()
+        .find(|l| l.split_whitespace().next() == Some(&name))?;
+    let ticks: f64 = line.split_whitespace().nth(8)?.parse().ok()?;
+    Some((cpu, ticks * 10.0))
+}
+
+/// Steal time between two readings, if both are of the same CPU.
+fn steal_between(before: Option<(usize, f64)>, after: Option<(usize, f64)>) -> Option<f64> {
+    match (before, after) {
+        (Some((a, from)), Some((b, to))) if a == b => Some(to - from),
+        _ => None,
+    }
 }
 
 /// Start-to-start time error `|interval − T|`, and the drift bookkeeping.
@@ -164,6 +197,7 @@ fn run_executor(args: &Args, expected: u64) -> Result<LoopResult, RuntimeError> 
     let mut executor = Executor::new(WallClock::new()?, settings)?;
     let mut load_clock = WallClock::new()?;
     let mut intervals = Intervals::new(args.period)?;
+    let steal_before = steal_on_this_cpu();
     let stats = executor.run(|tick| {
         intervals.start(tick.started);
         busy(&mut load_clock, args.load);
@@ -181,6 +215,7 @@ fn run_executor(args: &Args, expected: u64) -> Result<LoopResult, RuntimeError> 
         period_error_us: intervals.error.summary_us(),
         compute_us: stats.compute_us(),
         drift_ms: intervals.drift_ms(stats.cycles),
+        steal_ms: steal_between(steal_before, steal_on_this_cpu()),
     })
 }
 
@@ -194,6 +229,7 @@ fn run_plain_sleep(args: &Args, expected: u64) -> Result<LoopResult, RuntimeErro
     let period = std::time::Duration::from_nanos(args.period.as_nanos().unsigned_abs());
     let length = Duration::from_secs_f64(args.seconds);
     let (mut cycles, mut misses) = (0u64, 0u64);
+    let steal_before = steal_on_this_cpu();
     let t0 = clock.now();
     let mut intended = t0;
     loop {
@@ -221,6 +257,7 @@ fn run_plain_sleep(args: &Args, expected: u64) -> Result<LoopResult, RuntimeErro
         period_error_us: intervals.error.summary_us(),
         compute_us: compute.summary_us(),
         drift_ms: intervals.drift_ms(cycles),
+        steal_ms: steal_between(steal_before, steal_on_this_cpu()),
     })
 }
 
@@ -270,7 +307,12 @@ fn print_table(out: &mut dyn Write, r: &Report) -> io::Result<()> {
         }
     }
     let (ed, pd) = (format!("{:.3}", e.drift_ms), format!("{:.3}", p.drift_ms));
-    row(out, "drift after the run ms", ed, pd)
+    row(out, "drift after the run ms", ed, pd)?;
+    let steal = |l: &LoopResult| {
+        l.steal_ms
+            .map_or("n/a".to_string(), |ms| format!("{ms:.0}"))
+    };
+    row(out, "host steal on its CPU ms", steal(e), steal(p))
 }
 
 fn run(args: &Args) -> Result<Report, RuntimeError> {
@@ -294,6 +336,10 @@ fn run(args: &Args) -> Result<Report, RuntimeError> {
 }
 
 fn main() -> ExitCode {
+    if std::env::args().any(|a| a == "--help" || a == "-h") {
+        println!("{USAGE}");
+        return ExitCode::SUCCESS;
+    }
     let args = match parse_args() {
         Ok(args) => args,
         Err(message) => {
