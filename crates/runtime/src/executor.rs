@@ -48,7 +48,10 @@ pub struct MissPolicy {
     pub single: Level,
     /// Consecutive missed slots from which a miss is [`Level::Fatal`]. Counted in slots,
     /// not in late cycles, so one long stall is as grave as many short overruns adding
-    /// up to the same time without a cycle. Default: 5 (10 ms at 500 Hz).
+    /// up to the same time without a cycle. Default: 25 (50 ms at 500 Hz): shorter stalls
+    /// leave the motors on their last set-points for less than their servos' response
+    /// time, while a virtual machine or a busy desktop stalls a loop for 10–15 ms now
+    /// and then (docs/runtime.md, "Measured"); longer is a loop that lost control.
     pub fatal_after: u32,
 }
 
@@ -56,7 +59,7 @@ impl Default for MissPolicy {
     fn default() -> Self {
         MissPolicy {
             single: Level::Handled,
-            fatal_after: 5,
+            fatal_after: 25,
         }
     }
 }
@@ -243,8 +246,8 @@ mod tests {
         let p = MissPolicy::default();
         assert_eq!(p.level(0), None);
         assert_eq!(p.level(1), Some(Level::Handled));
-        assert_eq!(p.level(4), Some(Level::Handled));
-        assert_eq!(p.level(5), Some(Level::Fatal));
+        assert_eq!(p.level(24), Some(Level::Handled));
+        assert_eq!(p.level(25), Some(Level::Fatal));
         assert_eq!(p.level(u32::MAX), Some(Level::Fatal));
         let strict = MissPolicy {
             single: Level::EndsTask,
@@ -254,10 +257,10 @@ mod tests {
     }
 
     #[test]
-    fn default_settings_are_500_hz_with_fatal_after_five_slots() {
+    fn default_settings_are_500_hz_with_fatal_after_25_slots() {
         let s = ExecutorSettings::default();
         assert_eq!(s.period, Duration::from_hz(500.0));
-        assert_eq!(s.miss_policy.fatal_after, 5);
+        assert_eq!(s.miss_policy.fatal_after, 25);
         assert_eq!(s.miss_policy.single, Level::Handled);
     }
 }

@@ -300,8 +300,12 @@ impl<B: VehicleBackend> Runtime<B> {
     }
 
     fn launch(&mut self, now: Time, index: usize) {
-        let idle = self.automaton().actuation(self.state) == Actuation::Brake
-            && self.state.context.at_rest;
+        // Braked, or driven by a driver who holds the stick at zero, and at rest.
+        let idle = match self.automaton().actuation(self.state) {
+            Actuation::Brake => true,
+            Actuation::DriveByDriver => self.in_force.front_speed_m_s == 0.0,
+            Actuation::Decelerate | Actuation::DriveByScript => false,
+        } && self.state.context.at_rest;
         if self.estop {
             self.refuse(now, "e-stop latched: reset it first");
         } else if index >= self.catalogue.len() {
@@ -309,7 +313,7 @@ impl<B: VehicleBackend> Runtime<B> {
         } else if !idle {
             self.refuse(
                 now,
-                "the vehicle must be braked at rest to change procedure",
+                "the vehicle must be at rest, braked or commanded to zero speed, to change procedure",
             );
         } else {
             self.switch(now, index);

@@ -157,11 +157,17 @@ fn work_ending_exactly_at_the_next_start_is_not_a_miss() {
     assert_eq!(executor.stats().deadline_misses, 0);
 }
 
+/// A strict policy, so a few scripted overruns reach the fatal level.
+const FATAL_AFTER_FIVE: MissPolicy = MissPolicy {
+    single: Level::Handled,
+    fatal_after: 5,
+};
+
 #[test]
 fn consecutive_missed_slots_escalate_to_fatal_and_an_on_time_cycle_resets_them() {
     // Each 1.5 T cycle skips one slot; the fifth consecutive skipped slot is fatal.
     let costs = [1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 0.5, 0.5];
-    let (ticks, executor) = run_with_costs(MissPolicy::default(), &costs);
+    let (ticks, executor) = run_with_costs(FATAL_AFTER_FIVE, &costs);
     let levels: Vec<_> = ticks
         .iter()
         .map(|t| (t.consecutive_missed, t.miss_level))
@@ -190,7 +196,7 @@ fn consecutive_missed_slots_escalate_to_fatal_and_an_on_time_cycle_resets_them()
 #[test]
 fn one_long_stall_is_judged_by_the_slots_it_cost() {
     // 7.2 T of work in one cycle: slots 1 to 7 skipped at once, fatal at once.
-    let (ticks, _) = run_with_costs(MissPolicy::default(), &[7.2, 0.1]);
+    let (ticks, _) = run_with_costs(FATAL_AFTER_FIVE, &[7.2, 0.1]);
     assert_eq!(
         summary(&ticks),
         vec![(0, 0, None), (8, 7, Some(Level::Fatal))]

@@ -401,3 +401,16 @@ fn consecutive_deadline_misses_are_fatal_and_a_single_one_is_reported() {
     assert_eq!(s.position, Position::Ended(Outcome::Failed));
     assert!(r.speed().abs() < 0.01, "{}", r.speed());
 }
+
+#[test]
+fn a_driver_holding_zero_at_rest_may_launch_a_scenario() {
+    let mut r = rig("manual", 17);
+    let mut seq = 0;
+    r.drive_for(&mut seq, 300, 0.0, 0.0);
+    let circles = r.runtime.catalogue().index("circles50").expect("circles50");
+    r.send(Request::Procedure(circles));
+    r.drive_for(&mut seq, 500, 0.0, 0.0);
+    let (p, _) = r.runtime.procedure();
+    assert_eq!(p, circles);
+    assert!(r.speed() > 0.1, "the script drives: {}", r.speed());
+}
