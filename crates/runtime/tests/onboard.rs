@@ -409,8 +409,8 @@ fn a_driver_holding_zero_at_rest_may_launch_a_scenario() {
     r.drive_for(&mut seq, 300, 0.0, 0.0);
     let circles = r.runtime.catalogue().index("circles50").expect("circles50");
     r.send(Request::Procedure(circles));
-    r.drive_for(&mut seq, 500, 0.0, 0.0);
+    r.drive_for(&mut seq, 1500, 0.0, 0.0);
     let (p, _) = r.runtime.procedure();
     assert_eq!(p, circles);
-    assert!(r.speed() > 0.1, "the script drives: {}", r.speed());
+    assert!(r.speed() > 0.5, "the script drives: {}", r.speed());
 }
