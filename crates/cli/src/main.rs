@@ -1,6 +1,7 @@
 //! `odocab`: the command-line front end. Argument parsing and wiring only; the work is
 //! done by the library crates.
 
+mod dashboard;
 mod kinematics;
 mod procedure;
 mod scenario;
@@ -25,7 +26,8 @@ enum Command {
     /// Test runs on the simulator: every estimator's end errors over seeded runs.
     Scenario(scenario::Args),
     /// The simulated vehicle under its onboard runtime (procedures, watchdog,
-    /// estimators) in real time. Example: odocab sim --headless --procedure circles50
+    /// estimators) in real time, with the dashboard until Ctrl-C: open the URL it
+    /// prints. Example: odocab sim   (or: odocab sim --headless --procedure circles50)
     Sim(sim::Args),
     /// Check the procedures' automata exhaustively, or draw one.
     /// Example: odocab procedure check

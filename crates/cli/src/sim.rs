@@ -24,57 +24,70 @@ use std::ops::ControlFlow;
 pub struct Args {
     /// Run without the dashboard and print the runtime's statistics at the end.
     #[arg(long)]
-    headless: bool,
+    pub(crate) headless: bool,
     /// The procedure to run: a shipped one (see --list-procedures) or a file.
     #[arg(long, default_value = "manual")]
-    procedure: String,
-    /// How long to run, s. Default: until the procedure ends (10 s for manual).
+    pub(crate) procedure: String,
+    /// How long to run, s. Default: headless, until the procedure ends (10 s for
+    /// manual); with the dashboard, until Ctrl-C.
     #[arg(long)]
-    duration: Option<f64>,
+    pub(crate) duration: Option<f64>,
     /// Faults to inject: a TOML schedule (see config/faults-example.toml).
     #[arg(long, value_name = "FILE")]
-    faults: Option<String>,
+    pub(crate) faults: Option<String>,
     /// A fault to inject, e.g. encoder_dropout:rl@10+5 (repeatable).
     #[arg(long, value_name = "SPEC")]
-    fault: Vec<String>,
+    pub(crate) fault: Vec<String>,
     /// The simulated run's seed.
     #[arg(long, default_value_t = 1)]
-    seed: u64,
+    pub(crate) seed: u64,
     /// Vehicle: a TOML file, or a shipped vehicle (cycab, car, tricycle).
     #[arg(long, value_name = "FILE")]
-    config: Option<String>,
+    pub(crate) config: Option<String>,
     /// Simulator settings (TOML, see config/sim.toml).
     #[arg(long, value_name = "FILE")]
-    sim_config: Option<String>,
+    pub(crate) sim_config: Option<String>,
     /// Wheel speed law: separate (the seed's) or uniform.
     #[arg(long, default_value = "separate")]
-    wheel_law: WheelLaw,
+    pub(crate) wheel_law: WheelLaw,
     /// The estimators' calibration: drive (fitted to surveyed runs first) or nominal.
     #[arg(long, default_value = "drive")]
-    calibration: String,
+    pub(crate) calibration: String,
     /// Lockstep with the simulator, as fast as possible, instead of real time.
     #[arg(long)]
-    lockstep: bool,
+    pub(crate) lockstep: bool,
     /// Print one JSON document.
     #[arg(long)]
-    json: bool,
+    pub(crate) json: bool,
     /// List the shipped procedures and exit.
     #[arg(long)]
-    list_procedures: bool,
+    pub(crate) list_procedures: bool,
+    /// Dashboard: the address to listen on (port 0: any free port).
+    #[arg(long, default_value = odocab_server::DEFAULT_BIND, value_name = "ADDR")]
+    pub(crate) bind: std::net::SocketAddr,
+    /// Dashboard: allow a --bind address other than loopback (anyone who can reach it
+    /// sees the vehicle and may e-stop it).
+    #[arg(long)]
+    pub(crate) allow_remote: bool,
+    /// Dashboard: the driver token. Default: 128 random bits, printed at start.
+    #[arg(long, value_name = "T")]
+    pub(crate) token: Option<String>,
+    /// Dashboard: telemetry messages per second.
+    #[arg(long, default_value_t = 50.0, value_name = "HZ")]
+    pub(crate) telemetry_hz: f64,
 }
 
-/// Runs the command.
-pub fn run(args: &Args) -> Result<()> {
-    let mut out = std::io::stdout().lock();
-    if args.list_procedures {
-        for (name, a) in Catalogue::shipped()?.iter() {
-            writeln!(out, "{name:<12} {}", a.about)?;
-        }
-        return Ok(());
-    }
-    if !args.headless {
-        bail!("the dashboard is not built yet: run with --headless");
-    }
+/// What both modes start from: the simulated vehicle, the estimators' calibration, the
+/// procedures and the one to start.
+pub(crate) struct Prepared {
+    pub(crate) vehicle: odocab_model::Vehicle,
+    pub(crate) sim: Simulator,
+    pub(crate) calibration: Calibration,
+    pub(crate) catalogue: Catalogue,
+    pub(crate) index: usize,
+}
+
+fn prepare(args: &Args) -> Result<Prepared> {
     let vehicle = load_vehicle(args.config.as_deref())?;
     let settings = load_settings(args.sim_config.as_deref())?;
     let mut sim = Simulator::new(&vehicle, &settings, args.wheel_law, args.seed)?;
@@ -99,6 +112,37 @@ pub fn run(args: &Args) -> Result<()> {
             catalogue.add(&d).with_context(|| args.procedure.clone())?
         }
     };
+    Ok(Prepared {
+        vehicle,
+        sim,
+        calibration,
+        catalogue,
+        index,
+    })
+}
+
+/// Runs the command.
+pub fn run(args: &Args) -> Result<()> {
+    let mut out = std::io::stdout().lock();
+    if args.list_procedures {
+        for (name, a) in Catalogue::shipped()?.iter() {
+            writeln!(out, "{name:<12} {}", a.about)?;
+        }
+        return Ok(());
+    }
+    if !args.headless {
+        if args.lockstep || args.json {
+            bail!("--lockstep and --json need --headless (the dashboard runs in real time)");
+        }
+        return crate::dashboard::run(args, prepare(args)?);
+    }
+    let Prepared {
+        vehicle,
+        sim,
+        calibration,
+        catalogue,
+        index,
+    } = prepare(args)?;
     let duration = match args.duration {
         Some(d) if d.is_finite() && d > 0.0 => d,
         Some(d) => bail!("--duration {d}: expected a positive number of seconds"),

@@ -112,3 +112,79 @@ fn bad_input_is_one_line_and_status_2() {
         assert!(stderr.contains(needle), "{args:?}: {stderr}");
     }
 }
+
+/// `GET path` on `addr`: the status line and the body.
+fn http_get(addr: &str, path: &str) -> (String, String) {
+    use std::io::{Read, Write};
+    let mut s = std::net::TcpStream::connect(addr).expect("connect");
+    s.set_read_timeout(Some(std::time::Duration::from_secs(10)))
+        .expect("timeout");
+    write!(
+        s,
+        "GET {path} HTTP/1.1\r\nHost: {addr}\r\nConnection: close\r\n\r\n"
+    )
+    .expect("request");
+    let mut raw = String::new();
+    s.read_to_string(&mut raw).expect("response");
+    let (head, body) = raw.split_once("\r\n\r\n").expect("head and body");
+    (
+        head.lines().next().unwrap_or("").to_string(),
+        body.to_string(),
+    )
+}
+
+#[test]
+fn the_dashboard_prints_its_url_and_token_serves_and_stops_braked_on_ctrl_c() {
+    use std::io::{BufRead, BufReader};
+    use std::process::Stdio;
+    let mut child = Command::new(env!("CARGO_BIN_EXE_odocab"))
+        .args(["sim", "--bind", "127.0.0.1:0", "--calibration", "nominal"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("the binary runs");
+    let mut lines = BufReader::new(child.stdout.take().expect("stdout")).lines();
+    let url = lines.next().expect("a line").expect("text");
+    let token = lines.next().expect("a line").expect("text");
+    let addr = url
+        .strip_prefix("dashboard: http://")
+        .and_then(|r| r.strip_suffix('/'))
+        .unwrap_or_else(|| panic!("{url:?}"))
+        .to_string();
+    assert!(
+        addr.starts_with("127.0.0.1:") && !addr.ends_with(":0"),
+        "{addr}"
+    );
+    let token = token.strip_prefix("driver token: ").expect("token line");
+    assert_eq!(token.len(), 32, "128 bits in hex: {token}");
+    assert!(token.chars().all(|c| c.is_ascii_hexdigit()));
+
+    let (status, body) = http_get(&addr, "/api/telemetry");
+    assert!(status.contains("200"), "{status}");
+    let t: serde_json::Value = serde_json::from_str(&body).expect("JSON");
+    assert_eq!(t["type"], "telemetry");
+    assert_eq!(t["procedure"], "manual");
+    let (status, _) = http_get(&addr, "/");
+    assert!(status.contains("200"), "{status}");
+
+    // Ctrl-C.
+    let killed = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .expect("kill");
+    assert!(killed.success());
+    let out = child.wait_with_output().expect("exits");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(stderr.contains("vehicle braked"), "{stderr}");
+    assert!(lines.next().is_none(), "nothing more on stdout");
+}
+
+#[test]
+fn the_dashboard_refuses_a_remote_address_without_allow_remote() {
+    let out = odocab(&["sim", "--bind", "0.0.0.0:0", "--calibration", "nominal"]);
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("--allow-remote"), "{stderr}");
+    assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
+}

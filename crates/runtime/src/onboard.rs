@@ -32,10 +32,12 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 pub struct RuntimeStats {
     /// Ticks run.
     pub cycles: u64,
-    /// Exceptions by level: type 1, 2, 3.
+    /// Exception episodes (runs of consecutive ticks with it) by level: type 1, 2, 3.
     pub exceptions: [u64; 3],
-    /// Exceptions by event, [`Event::ALL`] order.
+    /// Exception episodes by event, [`Event::ALL`] order.
     pub by_event: [u64; Event::ALL.len()],
+    /// Ticks with each exception, [`Event::ALL`] order.
+    pub ticks_by_event: [u64; Event::ALL.len()],
     /// Drive requests dropped for an old sequence number.
     pub stale_commands: u64,
     /// Frames an estimator refused.
@@ -348,10 +350,11 @@ impl<B: VehicleBackend> Runtime<B> {
     fn react(&mut self, now: Time, events: Events) {
         for e in events.iter() {
             if let Some(level) = e.level() {
-                self.stats.exceptions[usize::from(level.number() - 1)] += 1;
-                self.stats.by_event[e as usize] += 1;
-                // One notice per episode, not one per tick of a held stick.
+                self.stats.ticks_by_event[e as usize] += 1;
+                // One episode, and one notice, per run of ticks (a held stick).
                 if !self.previous.contains(e) {
+                    self.stats.exceptions[usize::from(level.number() - 1)] += 1;
+                    self.stats.by_event[e as usize] += 1;
                     self.link.notify(Notice::Exception {
                         t_s: link::secs(now),
                         event: e,
@@ -370,7 +373,8 @@ impl<B: VehicleBackend> Runtime<B> {
             self.start_tasks(now);
         }
         let moved = match r.state.position {
-            _ if r.state.position == before.position && !r.started => None,
+            // A restart in place (a clamped command) is told by its exception's notice.
+            _ if r.state.position == before.position => None,
             Position::Step(i) => Some(Some(i)),
             Position::Stopping => Some(None),
             Position::Start | Position::Ended(_) => None,
@@ -571,8 +575,8 @@ impl<B: VehicleBackend> Runtime<B> {
             actuation: self.automaton().actuation(self.state),
             truth: self.backend.truth(),
             estimates,
-            deadline_misses: self.stats.by_event[Event::DeadlineMiss as usize]
-                + self.stats.by_event[Event::DeadlinesMissed as usize],
+            deadline_misses: self.stats.ticks_by_event[Event::DeadlineMiss as usize]
+                + self.stats.ticks_by_event[Event::DeadlinesMissed as usize],
             exceptions: self.stats.exceptions,
             jitter_us,
             max_jitter_us: self.max_jitter_us,

@@ -102,7 +102,11 @@ fn steering_over_the_limit_is_reported_clamped_and_driving_goes_on() {
         })
         .count();
     assert_eq!(reported, 1, "one notice for the episode: {ns:?}");
-    assert!(r.runtime.stats().by_event[Event::SteerOverLimit as usize] >= 499);
+    assert!(r.runtime.stats().ticks_by_event[Event::SteerOverLimit as usize] >= 499);
+    assert_eq!(
+        r.runtime.stats().by_event[Event::SteerOverLimit as usize],
+        1
+    );
     let max = Vehicle::cycab().max_steer_rad();
     assert_eq!(r.runtime.in_force().steer_rad, max);
     assert!(r.speed() > 0.8 && r.runtime.backend().simulator().truth().twist.omega > 0.1);
@@ -361,7 +365,11 @@ fn a_silent_gyro_is_reported_once_and_driving_goes_on() {
 fn late_frames_are_type_1_exceptions() {
     let mut r = faulty_rig("manual", 15, "frame_late:3ms@1+0.1");
     r.run(1000);
-    assert_eq!(r.runtime.stats().by_event[Event::FrameLate as usize], 50);
+    assert_eq!(
+        r.runtime.stats().ticks_by_event[Event::FrameLate as usize],
+        50
+    );
+    assert_eq!(r.runtime.stats().by_event[Event::FrameLate as usize], 1);
     assert_eq!(r.runtime.stats().exceptions[2], 0);
 }
 

@@ -1,0 +1,141 @@
+//! `odocab sim` with the dashboard: the simulated vehicle, the onboard runtime on its
+//! own real-time thread and the server in one process, until Ctrl-C.
+
+use crate::sim::{Args, Prepared};
+use anyhow::{bail, Context, Result};
+use odocab_eval::registry::estimators;
+use odocab_runtime::link::link;
+use odocab_runtime::{
+    telemetry, ExecutorSettings, Pace, Runtime, RuntimeSettings, SimBackend, WallClock,
+};
+use odocab_server::{Limits, OnboardLoop, Server, ServerSettings, VehicleLink};
+use std::io::{Read, Write};
+use std::time::Duration;
+use tokio::signal::unix::{signal, SignalKind};
+
+/// Runs the dashboard until Ctrl-C (or `--duration`).
+pub fn run(args: &Args, prepared: Prepared) -> Result<()> {
+    let Prepared {
+        vehicle,
+        sim,
+        calibration,
+        catalogue,
+        index,
+    } = prepared;
+    let duration = match args.duration {
+        None => None,
+        Some(d) if d.is_finite() && d > 0.0 => Some(Duration::from_secs_f64(d)),
+        Some(d) => bail!("--duration {d}: expected a positive number of seconds"),
+    };
+    let token = match &args.token {
+        Some(t) if t.is_empty() => bail!("--token: must not be empty"),
+        Some(t) => t.clone(),
+        None => random_token()?,
+    };
+    let settings = ServerSettings {
+        bind: args.bind,
+        allow_remote: args.allow_remote,
+        telemetry_hz: args.telemetry_hz,
+        ..ServerSettings::with_token(token.clone())
+    };
+    let runtime_settings = RuntimeSettings {
+        law: args.wheel_law,
+        // A scenario launched from the page, or an e-stop reset, returns to manual driving.
+        home: catalogue.index("manual"),
+        ..RuntimeSettings::default()
+    };
+    let est = estimators(&calibration, &sim)?;
+    let (station, onboard) = link();
+    let (writer, reader) = telemetry();
+    let runtime = Runtime::new(
+        SimBackend::new(sim, Pace::Wall),
+        runtime_settings,
+        catalogue.clone(),
+        index,
+        est,
+        onboard,
+        writer,
+    )?;
+    let link = VehicleLink {
+        station,
+        telemetry: reader,
+        catalogue,
+        limits: Limits::of(&vehicle),
+        command_timeout: runtime_settings.command_timeout,
+    };
+    let rt = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .thread_name("odocab-server")
+        .enable_all()
+        .build()
+        .context("cannot start the server's runtime")?;
+    let server = rt.block_on(Server::bind(settings.clone(), link))?;
+    if !settings.is_loopback() {
+        eprintln!(
+            "warning: listening on {}: anyone who can reach it sees the vehicle and may \
+             e-stop it; driving needs the token",
+            server.local_addr()
+        );
+    }
+    let onboard = OnboardLoop::spawn(
+        runtime,
+        WallClock::new()?,
+        ExecutorSettings::default(),
+        Some(50),
+    )?;
+    for w in &onboard.warnings {
+        eprintln!("warning: {w}");
+    }
+    // Ctrl-C and SIGTERM are ours from here on, before anyone has the URL to wait on.
+    let (mut interrupt, mut terminate) = rt
+        .block_on(async {
+            Ok::<_, std::io::Error>((
+                signal(SignalKind::interrupt())?,
+                signal(SignalKind::terminate())?,
+            ))
+        })
+        .context("cannot catch Ctrl-C")?;
+    {
+        let mut out = std::io::stdout().lock();
+        writeln!(out, "dashboard: http://{}/", server.local_addr())?;
+        writeln!(out, "driver token: {token}")?;
+        out.flush()?;
+    }
+    let served = rt.block_on(server.serve(async move {
+        let run_out = async {
+            match duration {
+                Some(d) => tokio::time::sleep(d).await,
+                None => std::future::pending().await,
+            }
+        };
+        tokio::select! {
+            _ = run_out => {}
+            _ = interrupt.recv() => {}
+            _ = terminate.recv() => {}
+        }
+    }));
+    // Stop the loop (it brakes) whatever became of the server.
+    let report = onboard.stop()?;
+    served?;
+    eprintln!(
+        "stopped: {} cycles, {} deadline misses, jitter p99 {:.1} µs; vehicle {}",
+        report.cycles.cycles,
+        report.cycles.deadline_misses,
+        report.cycles.jitter_us.p99_us,
+        if report.braked {
+            "braked"
+        } else {
+            "NOT braked (the backend refused the brake)"
+        }
+    );
+    Ok(())
+}
+
+/// 128 bits from the OS, in hex.
+fn random_token() -> Result<String> {
+    let mut bytes = [0u8; 16];
+    std::fs::File::open("/dev/urandom")
+        .and_then(|mut f| f.read_exact(&mut bytes))
+        .context("cannot read /dev/urandom for the driver token (pass --token)")?;
+    Ok(bytes.iter().map(|b| format!("{b:02x}")).collect())
+}
