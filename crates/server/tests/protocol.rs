@@ -286,10 +286,11 @@ async fn over_limit_commands_are_clamped_with_an_event() {
         .filter(|m| m["type"] == "event" && m["kind"] == "command_clamped")
         .collect();
     // The manual procedure restarts its task every tick the command is over the
-    // limit; the server reports the restart once.
+    // limit; the runtime tells it once (its exception's notice), with no step notice
+    // per tick for the server to coalesce.
     let steps = got.iter().filter(|m| m["kind"] == "step").count();
     assert!(steps <= 2, "{steps} step events");
-    assert!(rig.metrics.snapshot().notices_coalesced > 100);
+    assert!(rig.metrics.snapshot().notices_coalesced < 5);
     assert_eq!(clamped.len(), 1, "one event per episode: {clamped:?}");
     let c = clamped[0];
     assert_eq!(f(&c["applied_speed"]), top);
