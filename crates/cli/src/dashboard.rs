@@ -39,7 +39,7 @@ pub fn run(args: &Args, prepared: Prepared) -> Result<()> {
         ..ServerSettings::with_token(token.clone())
     };
     let runtime_settings = RuntimeSettings {
-        law: args.wheel_law,
+        law: args.vehicle.wheel_law,
         // A scenario launched from the page, or an e-stop reset, returns to manual driving.
         home: catalogue.index("manual"),
         ..RuntimeSettings::default()

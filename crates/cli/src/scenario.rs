@@ -1,12 +1,11 @@
 //! `odocab scenario`: test runs on the simulator, every estimator against the truth.
 
-use crate::vehicle_arg::load_vehicle;
-use anyhow::{bail, Context, Result};
+use crate::vehicle_arg::SimulatedVehicle;
+use anyhow::{bail, Result};
 use odocab_eval::calib::OdometryFit;
-use odocab_eval::filter::Calibration;
-use odocab_eval::sim::{scenario, Scenario, SimSettings, SCENARIOS};
+use odocab_eval::sim::{scenario, Scenario, SCENARIOS};
 use odocab_eval::{summarize, CalibrationDrive, Experiment, RunResult, Summary};
-use odocab_model::{Vehicle, WheelLaw};
+use odocab_model::Vehicle;
 use serde_json::{json, Map, Value};
 
 /// Arguments of `odocab scenario`.
@@ -21,48 +20,11 @@ pub struct Args {
     /// Seed of the first run; run i uses seed + i.
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// Vehicle: a TOML file, or a shipped vehicle (cycab, car, tricycle). Default: cycab.
-    #[arg(long, value_name = "FILE")]
-    config: Option<String>,
-    /// Simulator settings (TOML, see config/sim.toml). Default: the shipped ones.
-    #[arg(long, value_name = "FILE")]
-    sim_config: Option<String>,
-    /// Wheel speed law: separate (the seed's) or uniform (every wheel at v_F).
-    #[arg(long, default_value = "separate")]
-    wheel_law: WheelLaw,
-    /// What the estimators are told of the wheel radii: `drive` fits them first to five
-    /// simulated straight50 runs whose ends are surveyed to 5 mm (seeds from 2^40, apart
-    /// from the test runs'); `nominal` keeps the configured radii, as the seed did.
-    #[arg(long, default_value = "drive")]
-    calibration: CalibrationMethod,
+    #[command(flatten)]
+    vehicle: SimulatedVehicle,
     /// Print one JSON document instead of the tables.
     #[arg(long)]
     json: bool,
-}
-
-/// How the estimators' calibration is obtained.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-enum CalibrationMethod {
-    /// The odometry calibration drive: straight runs between surveyed marks.
-    Drive,
-    /// The configured radii, uncalibrated (the seed's setting).
-    Nominal,
-}
-
-/// The estimators' calibration and, for `drive`, its fit.
-fn calibrate(
-    args: &Args,
-    drive: &CalibrationDrive,
-    vehicle: &Vehicle,
-    settings: &SimSettings,
-) -> Result<(Calibration, Option<OdometryFit>)> {
-    Ok(match args.calibration {
-        CalibrationMethod::Nominal => (Calibration::nominal(vehicle), None),
-        CalibrationMethod::Drive => {
-            let (fit, calibration) = drive.calibrate(vehicle, settings, args.wheel_law)?;
-            (calibration, Some(fit))
-        }
-    })
 }
 
 fn calibration_document(drive: &CalibrationDrive, fit: Option<&OdometryFit>) -> Value {
@@ -98,28 +60,20 @@ fn calibration_line(drive: &CalibrationDrive, fit: Option<&OdometryFit>) -> Stri
     }
 }
 
-pub fn load_settings(path: Option<&str>) -> Result<SimSettings> {
-    let Some(path) = path else {
-        return Ok(SimSettings::default());
-    };
-    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {path}"))?;
-    SimSettings::from_toml(&text).with_context(|| path.to_string())
-}
-
 /// Runs the command.
 pub fn run(args: &Args) -> Result<()> {
     if args.runs == 0 {
         bail!("--runs must be at least 1");
     }
-    let vehicle = load_vehicle(args.config.as_deref())?;
-    let settings = load_settings(args.sim_config.as_deref())?;
+    let vehicle = args.vehicle.vehicle()?;
+    let settings = args.vehicle.settings()?;
     let scenarios: Vec<Scenario> = if args.name == "all" {
         SCENARIOS.to_vec()
     } else {
         vec![scenario(&args.name)?]
     };
     let drive = CalibrationDrive::default();
-    let (calibration, fit) = calibrate(args, &drive, &vehicle, &settings)?;
+    let (calibration, fit) = args.vehicle.calibrate(&drive, &vehicle, &settings)?;
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
     let mut documents = Vec::new();
     for s in scenarios {
@@ -127,7 +81,7 @@ pub fn run(args: &Args) -> Result<()> {
             vehicle: &vehicle,
             calibration: &calibration,
             settings: &settings,
-            law: args.wheel_law,
+            law: args.vehicle.wheel_law,
             scenario: s,
         };
         let results = experiment.monte_carlo(args.seed, args.runs, threads)?;
@@ -197,7 +151,7 @@ fn document(v: &Vehicle, args: &Args, s: Scenario, results: &[RunResult], sum: &
         "runs": sum.runs,
         "first_seed": args.seed,
         "distance_m": sum.distance_m,
-        "wheel_law": args.wheel_law.name(),
+        "wheel_law": args.vehicle.wheel_law.name(),
         "estimators": estimators,
         "per_run": per_run,
     })
@@ -209,7 +163,7 @@ fn print_tables(v: &Vehicle, args: &Args, s: Scenario, results: &[RunResult], su
         s.name,
         s.description,
         v.name(),
-        args.wheel_law.name(),
+        args.vehicle.wheel_law.name(),
         sum.runs,
         args.seed,
         sum.distance_m

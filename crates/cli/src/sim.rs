@@ -1,15 +1,14 @@
 //! `odocab sim`: the simulated vehicle under its onboard runtime, in real time.
 
 use crate::procedure::load;
-use crate::scenario::{estimators_document, load_settings};
-use crate::vehicle_arg::load_vehicle;
+use crate::scenario::estimators_document;
+use crate::vehicle_arg::SimulatedVehicle;
 use anyhow::{bail, Context, Result};
 use odocab_eval::filter::Calibration;
 use odocab_eval::metrics::Track;
 use odocab_eval::registry::estimators;
 use odocab_eval::sim::{FaultSchedule, Simulator};
 use odocab_eval::{summarize, CalibrationDrive, EndError, RunResult};
-use odocab_model::WheelLaw;
 use odocab_runtime::link::link;
 use odocab_runtime::{
     enter_realtime, telemetry, Catalogue, Clock, Event, Executor, ExecutorSettings, LockstepClock,
@@ -41,18 +40,8 @@ pub struct Args {
     /// The simulated run's seed.
     #[arg(long, default_value_t = 1)]
     pub(crate) seed: u64,
-    /// Vehicle: a TOML file, or a shipped vehicle (cycab, car, tricycle).
-    #[arg(long, value_name = "FILE")]
-    pub(crate) config: Option<String>,
-    /// Simulator settings (TOML, see config/sim.toml).
-    #[arg(long, value_name = "FILE")]
-    pub(crate) sim_config: Option<String>,
-    /// Wheel speed law: separate (the seed's) or uniform.
-    #[arg(long, default_value = "separate")]
-    pub(crate) wheel_law: WheelLaw,
-    /// The estimators' calibration: drive (fitted to surveyed runs first) or nominal.
-    #[arg(long, default_value = "drive")]
-    pub(crate) calibration: String,
+    #[command(flatten)]
+    pub(crate) vehicle: SimulatedVehicle,
     /// Lockstep with the simulator, as fast as possible, instead of real time.
     #[arg(long)]
     pub(crate) lockstep: bool,
@@ -88,19 +77,13 @@ pub(crate) struct Prepared {
 }
 
 fn prepare(args: &Args) -> Result<Prepared> {
-    let vehicle = load_vehicle(args.config.as_deref())?;
-    let settings = load_settings(args.sim_config.as_deref())?;
-    let mut sim = Simulator::new(&vehicle, &settings, args.wheel_law, args.seed)?;
+    let vehicle = args.vehicle.vehicle()?;
+    let settings = args.vehicle.settings()?;
+    let mut sim = Simulator::new(&vehicle, &settings, args.vehicle.wheel_law, args.seed)?;
     sim.set_faults(load_faults(args)?)?;
-    let calibration = match args.calibration.as_str() {
-        "nominal" => Calibration::nominal(&vehicle),
-        "drive" => {
-            CalibrationDrive::default()
-                .calibrate(&vehicle, &settings, args.wheel_law)?
-                .1
-        }
-        other => bail!("--calibration {other:?}: expected drive or nominal"),
-    };
+    let (calibration, _) =
+        args.vehicle
+            .calibrate(&CalibrationDrive::default(), &vehicle, &settings)?;
     let mut catalogue = Catalogue::shipped()?;
     let index = match catalogue.index(&args.procedure) {
         Some(i) => i,
@@ -154,7 +137,7 @@ pub fn run(args: &Args) -> Result<()> {
     let (station, onboard) = link();
     let (writer, _reader) = telemetry();
     let runtime_settings = RuntimeSettings {
-        law: args.wheel_law,
+        law: args.vehicle.wheel_law,
         exit_when_ended: true,
         ..RuntimeSettings::default()
     };

@@ -7,7 +7,7 @@
 //!   (Borenstein's UMBmark, adapted to a car-like vehicle).
 //! - `figure8`: a left circle then a right one, radius 3 m, 1.2 m/s.
 //! - `slalom`: gates 5 m apart, ±5° of sinusoidal steering, 1.5 m/s.
-//! - `mixed`: a long drive of about 6 min: straights up to 4 m/s, turns both ways, a
+//! - `mixed`: a long drive of about 3 min (178 s): straights up to 4 m/s, turns both ways, a
 //!   U-turn, a reverse manoeuvre, a slalom and stops.
 
 use crate::error::{Result, SimError};
