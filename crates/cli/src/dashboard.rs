@@ -4,10 +4,7 @@
 use crate::sim::{Args, Prepared};
 use anyhow::{bail, Context, Result};
 use odocab_eval::registry::estimators;
-use odocab_runtime::link::link;
-use odocab_runtime::{
-    telemetry, ExecutorSettings, Pace, Runtime, RuntimeSettings, SimBackend, WallClock,
-};
+use odocab_runtime::{ExecutorSettings, Pace, Runtime, RuntimeSettings, WallClock};
 use odocab_server::{Limits, OnboardLoop, Server, ServerSettings, VehicleLink};
 use std::io::{Read, Write};
 use std::time::Duration;
@@ -45,16 +42,13 @@ pub fn run(args: &Args, prepared: Prepared) -> Result<()> {
         ..RuntimeSettings::default()
     };
     let est = estimators(&calibration, &sim)?;
-    let (station, onboard) = link();
-    let (writer, reader) = telemetry();
-    let runtime = Runtime::new(
-        SimBackend::new(sim, Pace::Wall),
+    let (runtime, station, reader) = Runtime::simulated(
+        sim,
+        Pace::Wall,
         runtime_settings,
         catalogue.clone(),
         index,
         est,
-        onboard,
-        writer,
     )?;
     let link = VehicleLink {
         station,

@@ -9,10 +9,9 @@ use odocab_eval::metrics::Track;
 use odocab_eval::registry::estimators;
 use odocab_eval::sim::{FaultSchedule, Simulator};
 use odocab_eval::{summarize, CalibrationDrive, EndError, RunResult};
-use odocab_runtime::link::link;
 use odocab_runtime::{
-    enter_realtime, telemetry, Catalogue, Clock, Event, Executor, ExecutorSettings, LockstepClock,
-    Pace, Runtime, RuntimeSettings, SimBackend, WallClock,
+    enter_realtime, Catalogue, Clock, Event, Executor, ExecutorSettings, LockstepClock, Pace,
+    Runtime, RuntimeSettings, SimBackend, WallClock,
 };
 use serde_json::json;
 use std::io::Write;
@@ -134,8 +133,6 @@ pub fn run(args: &Args) -> Result<()> {
     };
     let est = estimators(&calibration, &sim)?;
     let names: Vec<&'static str> = est.iter().map(|e| e.name()).collect();
-    let (station, onboard) = link();
-    let (writer, _reader) = telemetry();
     let runtime_settings = RuntimeSettings {
         law: args.vehicle.wheel_law,
         exit_when_ended: true,
@@ -146,15 +143,8 @@ pub fn run(args: &Args) -> Result<()> {
     } else {
         Pace::Wall
     };
-    let mut runtime = Runtime::new(
-        SimBackend::new(sim, pace),
-        runtime_settings,
-        catalogue,
-        index,
-        est,
-        onboard,
-        writer,
-    )?;
+    let (mut runtime, station, _reader) =
+        Runtime::simulated(sim, pace, runtime_settings, catalogue, index, est)?;
     let realtime = (!args.lockstep).then(|| enter_realtime(50));
     for w in realtime.iter().flat_map(|r| r.warnings.iter()) {
         eprintln!("warning: {w}");

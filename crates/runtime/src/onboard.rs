@@ -9,20 +9,23 @@
 //! [`Runtime::tick`] allocates; a task's panic is caught and becomes a type-3
 //! exception, and the vehicle brakes.
 
-use crate::backend::VehicleBackend;
+use crate::backend::{Pace, SimBackend, VehicleBackend};
 use crate::catalogue::Catalogue;
 use crate::event::{Event, Events};
 use crate::exception::Level;
 use crate::executor::Tick;
 use crate::laws::{BatteryWatch, DriverLaw, StopLaw};
-use crate::link::{self, Notice, Request};
+use crate::link::{self, Notice, Request, Station};
 use crate::procedure::{Actuation, Position, State, TaskKind};
 use crate::settings::RuntimeSettings;
 use crate::task::{BatteryTask, DriveTask, Inputs, Monitor, ScriptTask, StopTask, Task};
-use crate::telemetry::{EstimateSnapshot, Telemetry, TelemetryWriter, MAX_ESTIMATORS};
+use crate::telemetry::{
+    EstimateSnapshot, Telemetry, TelemetryReader, TelemetryWriter, MAX_ESTIMATORS,
+};
 use crate::watch::Watch;
 use odocab_filter::Estimator;
 use odocab_model::{ActuatorCommand, DriveCommand, SensorFrame, Time};
+use odocab_sim::Simulator;
 use serde::Serialize;
 use std::ops::ControlFlow;
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -83,6 +86,28 @@ pub struct Runtime<B: VehicleBackend> {
     max_jitter_us: f64,
     previous: Events,
     stats: RuntimeStats,
+}
+
+impl Runtime<SimBackend> {
+    /// A runtime on the simulated vehicle `sim`, with the station's end of its link and
+    /// a reader of its telemetry: what `odocab sim`, its tests and the load tool start
+    /// from.
+    pub fn simulated(
+        sim: Simulator,
+        pace: Pace,
+        settings: RuntimeSettings,
+        catalogue: Catalogue,
+        procedure: usize,
+        estimators: Vec<Box<dyn Estimator>>,
+    ) -> crate::Result<(Runtime<SimBackend>, Station, TelemetryReader)> {
+        let (station, onboard) = link::link();
+        let (writer, reader) = crate::telemetry::telemetry();
+        let backend = SimBackend::new(sim, pace);
+        let runtime = Runtime::new(
+            backend, settings, catalogue, procedure, estimators, onboard, writer,
+        )?;
+        Ok((runtime, station, reader))
+    }
 }
 
 impl<B: VehicleBackend> Runtime<B> {

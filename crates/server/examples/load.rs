@@ -18,10 +18,7 @@ use odocab_eval::filter::Calibration;
 use odocab_eval::registry::estimators;
 use odocab_eval::sim::{SimSettings, Simulator};
 use odocab_model::{Vehicle, WheelLaw};
-use odocab_runtime::link::link;
-use odocab_runtime::{
-    telemetry, Catalogue, ExecutorSettings, Pace, Runtime, RuntimeSettings, SimBackend, WallClock,
-};
+use odocab_runtime::{Catalogue, ExecutorSettings, Pace, Runtime, RuntimeSettings, WallClock};
 use odocab_server::{
     LatencyReport, Limits, MetricsSnapshot, OnboardLoop, Server, ServerSettings, VehicleLink,
 };
@@ -302,17 +299,8 @@ fn start_local(
         home: Some(manual),
         ..RuntimeSettings::default()
     };
-    let (station, onboard) = link();
-    let (writer, reader) = telemetry();
-    let runtime = Runtime::new(
-        SimBackend::new(sim, Pace::Wall),
-        settings,
-        catalogue.clone(),
-        manual,
-        est,
-        onboard,
-        writer,
-    )?;
+    let (runtime, station, reader) =
+        Runtime::simulated(sim, Pace::Wall, settings, catalogue.clone(), manual, est)?;
     let server = rt.block_on(Server::bind(
         ServerSettings {
             bind: SocketAddr::from(([127, 0, 0, 1], 0)),

@@ -4,9 +4,9 @@
 use odocab_eval::filter::Calibration;
 use odocab_eval::registry::estimators;
 use odocab_model::{DriveCommand, Duration, Time, Vehicle, WheelLaw};
-use odocab_runtime::link::{link, Request, Station};
+use odocab_runtime::link::{Request, Station};
 use odocab_runtime::{
-    telemetry, Catalogue, Pace, Runtime, RuntimeSettings, SimBackend, TelemetryReader, Tick,
+    Catalogue, Pace, Runtime, RuntimeSettings, SimBackend, TelemetryReader, Tick,
 };
 use odocab_sim::{SimSettings, Simulator};
 use std::ops::ControlFlow;
@@ -39,18 +39,8 @@ pub fn rig_in(
     let index = catalogue.index(procedure).expect("procedure");
     let cal = Calibration::nominal(sim.vehicle());
     let est = estimators(&cal, &sim).expect("estimators");
-    let (station, onboard) = link();
-    let (writer, reader) = telemetry();
-    let runtime = Runtime::new(
-        SimBackend::new(sim, Pace::Lockstep),
-        settings,
-        catalogue,
-        index,
-        est,
-        onboard,
-        writer,
-    )
-    .expect("runtime");
+    let (runtime, station, reader) =
+        Runtime::simulated(sim, Pace::Lockstep, settings, catalogue, index, est).expect("runtime");
     Rig {
         runtime,
         station,

@@ -11,10 +11,7 @@ use odocab_eval::filter::Calibration;
 use odocab_eval::registry::estimators;
 use odocab_eval::sim::{SimSettings, Simulator};
 use odocab_model::{Time, Vehicle, WheelLaw};
-use odocab_runtime::link::link;
-use odocab_runtime::{
-    telemetry, Catalogue, Clock, ExecutorSettings, Pace, Runtime, RuntimeSettings, SimBackend,
-};
+use odocab_runtime::{Catalogue, Clock, ExecutorSettings, Pace, Runtime, RuntimeSettings};
 use odocab_server::{Limits, Metrics, OnboardLoop, Server, ServerSettings, VehicleLink};
 use serde_json::{json, Value};
 use std::io::{Read, Write};
@@ -84,16 +81,13 @@ impl Rig {
             home: Some(manual),
             ..RuntimeSettings::default()
         };
-        let (station, onboard) = link();
-        let (writer, reader) = telemetry();
-        let runtime = Runtime::new(
-            SimBackend::new(sim, Pace::Lockstep),
+        let (runtime, station, reader) = Runtime::simulated(
+            sim,
+            Pace::Lockstep,
             settings,
             catalogue.clone(),
             manual,
             est,
-            onboard,
-            writer,
         )
         .expect("runtime");
         let onboard = OnboardLoop::spawn(
