@@ -19,11 +19,7 @@ pub fn run(args: &Args, prepared: Prepared) -> Result<()> {
         catalogue,
         index,
     } = prepared;
-    let duration = match args.duration {
-        None => None,
-        Some(d) if d.is_finite() && d > 0.0 => Some(Duration::from_secs_f64(d)),
-        Some(d) => bail!("--duration {d}: expected a positive number of seconds"),
-    };
+    let duration = args.duration()?.map(Duration::from_secs_f64);
     let token = match &args.token {
         Some(t) if t.is_empty() => bail!("--token: must not be empty"),
         Some(t) => t.clone(),

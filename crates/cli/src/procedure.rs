@@ -39,10 +39,10 @@ enum Action {
     },
 }
 
-/// A shipped procedure, or one read from a file.
-pub fn load(name: &str) -> Result<Automaton> {
+/// A shipped procedure's description, or one read from a file.
+pub fn description(name: &str) -> Result<Description> {
     if let Some(d) = shipped::description(name) {
-        return Ok(Automaton::compile(&d, &shipped::description)?);
+        return Ok(d);
     }
     if !name.ends_with(".toml") && !std::path::Path::new(name).exists() {
         bail!(
@@ -51,7 +51,12 @@ pub fn load(name: &str) -> Result<Automaton> {
         );
     }
     let text = std::fs::read_to_string(name).with_context(|| format!("cannot read {name}"))?;
-    let d = Description::from_toml(&text).with_context(|| name.to_string())?;
+    Description::from_toml(&text).with_context(|| name.to_string())
+}
+
+/// A shipped procedure, or one read from a file, compiled.
+pub fn load(name: &str) -> Result<Automaton> {
+    let d = description(name)?;
     Automaton::compile(&d, &shipped::description).with_context(|| name.to_string())
 }
 

@@ -1,6 +1,6 @@
 //! `odocab sim`: the simulated vehicle under its onboard runtime, in real time.
 
-use crate::procedure::load;
+use crate::procedure::description;
 use crate::scenario::estimators_document;
 use crate::vehicle_arg::SimulatedVehicle;
 use anyhow::{bail, Context, Result};
@@ -65,6 +65,18 @@ pub struct Args {
     pub(crate) telemetry_hz: f64,
 }
 
+impl Args {
+    /// `--duration`, checked positive, s.
+    pub(crate) fn duration(&self) -> Result<Option<f64>> {
+        match self.duration {
+            Some(d) if !(d.is_finite() && d > 0.0) => {
+                bail!("--duration {d}: expected a positive number of seconds")
+            }
+            d => Ok(d),
+        }
+    }
+}
+
 /// What both modes start from: the simulated vehicle, the estimators' calibration, the
 /// procedures and the one to start.
 pub(crate) struct Prepared {
@@ -87,10 +99,8 @@ fn prepare(args: &Args) -> Result<Prepared> {
     let index = match catalogue.index(&args.procedure) {
         Some(i) => i,
         None => {
-            // Not a shipped name: a procedure file, checked as it is added.
-            load(&args.procedure)?;
-            let text = std::fs::read_to_string(&args.procedure)?;
-            let d = odocab_runtime::procedure::Description::from_toml(&text)?;
+            // Not a shipped name: a procedure file, compiled and checked as it is added.
+            let d = description(&args.procedure)?;
             catalogue.add(&d).with_context(|| args.procedure.clone())?
         }
     };
@@ -112,6 +122,8 @@ pub fn run(args: &Args) -> Result<()> {
         }
         return Ok(());
     }
+    // Bad flags end the run before the calibration drive's seconds of work.
+    args.duration()?;
     if !args.headless {
         if args.lockstep || args.json {
             bail!("--lockstep and --json need --headless (the dashboard runs in real time)");
@@ -125,9 +137,8 @@ pub fn run(args: &Args) -> Result<()> {
         catalogue,
         index,
     } = prepare(args)?;
-    let duration = match args.duration {
-        Some(d) if d.is_finite() && d > 0.0 => d,
-        Some(d) => bail!("--duration {d}: expected a positive number of seconds"),
+    let duration = match args.duration()? {
+        Some(d) => d,
         None if args.procedure == "manual" => 10.0,
         None => 3600.0,
     };

@@ -1,24 +1,8 @@
 //! `odocab kinematics` end to end: the JSON contract and the bad-input contract.
 
-use serde_json::Value;
-use std::process::{Command, Output};
+mod common;
 
-fn odocab(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_odocab"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
-
-fn json(args: &[&str]) -> Value {
-    let out = odocab(args);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).expect("stdout is one JSON document")
-}
+use common::{json, odocab};
 
 #[test]
 fn json_has_the_documented_fields_and_the_seed_numbers() {

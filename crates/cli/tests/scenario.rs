@@ -1,23 +1,9 @@
 //! `odocab scenario` end to end: the JSON contract, and every bad input ending in one
 //! line on stderr with exit status 2.
 
-use std::process::{Command, Output};
+mod common;
 
-fn odocab(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_odocab"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
-
-fn fails_with_one_line(args: &[&str], needle: &str) {
-    let out = odocab(args);
-    assert_eq!(out.status.code(), Some(2), "{args:?}");
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(stderr.trim_end().lines().count(), 1, "{args:?}: {stderr}");
-    assert!(stderr.contains(needle), "{args:?}: {stderr}");
-    assert!(out.stdout.is_empty());
-}
+use common::{fails_with_one_line, json, odocab};
 
 #[test]
 fn json_document_has_the_issue_fields() {
@@ -86,7 +72,7 @@ fn json_document_has_the_issue_fields() {
 
 #[test]
 fn nominal_calibration_is_the_seed_setting_and_says_so() {
-    let out = odocab(&[
+    let doc = json(&[
         "scenario",
         "straight50",
         "--runs",
@@ -95,12 +81,6 @@ fn nominal_calibration_is_the_seed_setting_and_says_so() {
         "nominal",
         "--json",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let doc: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON document");
     assert_eq!(
         doc["calibration"],
         serde_json::json!({ "method": "nominal" })

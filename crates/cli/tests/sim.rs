@@ -1,18 +1,14 @@
 //! `odocab sim --headless` and `odocab procedure` end to end: the JSON contract, the
 //! checker's exit status, bad input in one line with exit status 2.
 
-use std::process::{Command, Output};
+mod common;
 
-fn odocab(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_odocab"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
+use common::{fails_with_one_line, json, odocab};
+use std::process::Command;
 
 #[test]
 fn a_headless_scenario_in_lockstep_reports_the_runtime_and_the_estimators() {
-    let out = odocab(&[
+    let doc = json(&[
         "sim",
         "--headless",
         "--lockstep",
@@ -22,12 +18,6 @@ fn a_headless_scenario_in_lockstep_reports_the_runtime_and_the_estimators() {
         "nominal",
         "--json",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let doc: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON document");
     assert_eq!(doc["outcome"], "done");
     assert!(doc["cycles"].as_u64().expect("cycles") > 10_000);
     assert_eq!(doc["deadline_misses"], 0);
@@ -42,7 +32,7 @@ fn a_headless_scenario_in_lockstep_reports_the_runtime_and_the_estimators() {
 
 #[test]
 fn an_injected_fatal_fault_ends_the_run_failed() {
-    let out = odocab(&[
+    let doc = json(&[
         "sim",
         "--headless",
         "--lockstep",
@@ -54,12 +44,6 @@ fn an_injected_fatal_fault_ends_the_run_failed() {
         "encoder_dropout:rr@5",
         "--json",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let doc: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
     assert_eq!(doc["outcome"], "failed");
     assert!(doc["exceptions"]["by_event"]["sensor_fault"].as_u64() > Some(0));
 }
@@ -105,11 +89,7 @@ fn bad_input_is_one_line_and_status_2() {
         ),
         (&["procedure", "show", "nowhere"][..], "no procedure"),
     ] {
-        let out = odocab(args);
-        assert_eq!(out.status.code(), Some(2), "{args:?}");
-        let stderr = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(stderr.trim_end().lines().count(), 1, "{args:?}: {stderr}");
-        assert!(stderr.contains(needle), "{args:?}: {stderr}");
+        fails_with_one_line(args, needle);
     }
 }
 
