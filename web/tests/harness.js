@@ -18,14 +18,15 @@ const CHROMIUM = process.env.CHROMIUM ?? "/usr/bin/chromium";
 
 /**
  * Starts the server and waits for its two lines (`dashboard: URL`, `driver token: T`).
- * @param {{ bind?: string }} [options] `--bind` (default 127.0.0.1:0, any free port)
+ * @param {{ bind?: string, args?: string[] }} [options] `--bind` (default 127.0.0.1:0, any
+ *   free port); more arguments of `odocab sim` (not for the stub)
  */
 export async function startServer(options = {}) {
   const bind = options.bind ?? "127.0.0.1:0";
   const stub = process.env.ODOCAB_WEB_STUB === "1";
   const [cmd, args] = stub
     ? [process.execPath, [path.join(HERE, "stub-server.js"), "--bind", bind, "--token", TOKEN]]
-    : [BINARY, ["sim", "--bind", bind, "--token", TOKEN, "--calibration", "nominal"]];
+    : [BINARY, ["sim", "--bind", bind, "--token", TOKEN, "--calibration", "nominal", ...(options.args ?? [])]];
   if (!stub && !existsSync(BINARY)) throw new Error(`${BINARY} is missing: run cargo build -p odocab`);
   const child = spawn(cmd, args, { stdio: ["ignore", "pipe", "pipe"] });
   let stderr = "";
@@ -44,6 +45,9 @@ export async function startServer(options = {}) {
       if (url && token) {
         found.url = url[1];
         found.token = token[1];
+        // `--foxglove ADDR` prints its line first.
+        const foxglove = /^foxglove: (ws:\/\/\S+)$/m.exec(out);
+        if (foxglove) found.foxglove = foxglove[1];
         clearTimeout(timer);
         resolve(found);
       }
@@ -58,6 +62,8 @@ export async function startServer(options = {}) {
     url: url.href,
     port: Number(url.port),
     token: lines.token,
+    /** The Foxglove bridge's `ws://` address (with `--foxglove`). */
+    foxglove: lines.foxglove,
     child,
     stderr: () => stderr,
     /** Stops the server (SIGINT, as Ctrl-C; SIGKILL if it lingers). */

@@ -45,7 +45,9 @@ fn sum_lanes(y: &[f64]) -> f64 {
 }
 
 fn bench(c: &mut Criterion) {
-    let test_mode = std::env::args().any(|a| a == "--test");
+    // Once each, small: `cargo bench -- --test`, or `cargo test` (which omits --bench).
+    let test_mode =
+        std::env::args().any(|a| a == "--test") || !std::env::args().any(|a| a == "--bench");
     let hours = if test_mode { 1.0 } else { 10.0 };
     let samples = (hours * 3600.0 * 500.0) as usize;
     let y = recording(samples);

@@ -95,7 +95,9 @@ fn dead_reckoning(vehicle: &Vehicle, run: &RecordedRun) -> Pose2 {
 }
 
 fn bench(c: &mut Criterion) {
-    let test_mode = std::env::args().any(|a| a == "--test");
+    // Once each, small: `cargo bench -- --test`, or `cargo test` (which omits --bench).
+    let test_mode =
+        std::env::args().any(|a| a == "--test") || !std::env::args().any(|a| a == "--bench");
     let duration_s = if test_mode { 300.0 } else { 3600.0 };
     let run = run(duration_s);
     let vehicle = Vehicle::cycab();

@@ -99,7 +99,11 @@ pub fn truth_beside(path: &Path) -> PathBuf {
 }
 
 /// Reads one run: native (its truth beside it when there) or through `mapping`.
-fn read(path: &Path, mapping: Option<&Mapping>, vehicle: &Vehicle) -> Result<RecordedRun> {
+pub(crate) fn read(
+    path: &Path,
+    mapping: Option<&Mapping>,
+    vehicle: &Vehicle,
+) -> Result<RecordedRun> {
     let mut options = ReadOptions::for_vehicle(vehicle);
     if mapping.is_none() {
         let beside = truth_beside(path);

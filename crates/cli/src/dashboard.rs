@@ -1,11 +1,12 @@
 //! `odocab sim` with the dashboard: the simulated vehicle, the onboard runtime on its
-//! own real-time thread and the server in one process, until Ctrl-C.
+//! own real-time thread and the server (with `--foxglove`, the Foxglove bridge too) in
+//! one process, until Ctrl-C.
 
 use crate::sim::{Args, Prepared};
 use anyhow::{bail, Context, Result};
-use odocab_eval::registry::estimators;
+use odocab_eval::registry::{build_all, setups};
 use odocab_runtime::{ExecutorSettings, Pace, Runtime, RuntimeSettings, WallClock};
-use odocab_server::{Limits, OnboardLoop, Server, ServerSettings, VehicleLink};
+use odocab_server::{FoxgloveSettings, Limits, OnboardLoop, Server, ServerSettings, VehicleLink};
 use std::io::{Read, Write};
 use std::time::Duration;
 use tokio::signal::unix::{signal, SignalKind};
@@ -37,8 +38,9 @@ pub fn run(args: &Args, prepared: Prepared) -> Result<()> {
         home: catalogue.index("manual"),
         ..RuntimeSettings::default()
     };
-    let est = estimators(&calibration, &sim)?;
-    let (runtime, station, reader) = Runtime::simulated(
+    let setups = setups(&calibration, &sim)?;
+    let est = build_all(&setups)?;
+    let (mut runtime, station, reader) = Runtime::simulated(
         sim,
         Pace::Wall,
         runtime_settings,
@@ -46,6 +48,7 @@ pub fn run(args: &Args, prepared: Prepared) -> Result<()> {
         index,
         est,
     )?;
+    let recording = crate::record::attach(args, &vehicle, &setups, &mut runtime)?;
     let link = VehicleLink {
         station,
         telemetry: reader,
@@ -67,6 +70,23 @@ pub fn run(args: &Args, prepared: Prepared) -> Result<()> {
             server.local_addr()
         );
     }
+    let foxglove = match args.foxglove {
+        Some(bind) => {
+            let bridge = FoxgloveSettings {
+                bind,
+                allow_remote: args.allow_remote,
+            };
+            let addr = rt.block_on(server.start_foxglove(bridge, &vehicle))?;
+            if !addr.ip().is_loopback() {
+                eprintln!(
+                    "warning: Foxglove bridge on {addr}: anyone who can reach it may drive \
+                     the vehicle (its teleop needs no token)"
+                );
+            }
+            Some(addr)
+        }
+        None => None,
+    };
     let onboard = OnboardLoop::spawn(
         runtime,
         WallClock::new()?,
@@ -87,6 +107,9 @@ pub fn run(args: &Args, prepared: Prepared) -> Result<()> {
         .context("cannot catch Ctrl-C")?;
     {
         let mut out = std::io::stdout().lock();
+        if let Some(addr) = foxglove {
+            writeln!(out, "foxglove: ws://{addr}")?;
+        }
         writeln!(out, "dashboard: http://{}/", server.local_addr())?;
         writeln!(out, "driver token: {token}")?;
         out.flush()?;
@@ -106,6 +129,8 @@ pub fn run(args: &Args, prepared: Prepared) -> Result<()> {
     }));
     // Stop the loop (it brakes) whatever became of the server.
     let report = onboard.stop()?;
+    // The loop's thread dropped the tap: the writer drains and closes the file.
+    let recorded = recording.map(|h| h.finish()).transpose();
     served?;
     eprintln!(
         "stopped: {} cycles, {} deadline misses, jitter p99 {:.1} µs; vehicle {}",
@@ -118,6 +143,9 @@ pub fn run(args: &Args, prepared: Prepared) -> Result<()> {
             "NOT braked (the backend refused the brake)"
         }
     );
+    if let Some(r) = recorded? {
+        eprintln!("{}", crate::record::RecordingDoc::new(&r).line());
+    }
     Ok(())
 }
 

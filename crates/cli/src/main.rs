@@ -10,8 +10,13 @@ mod dashboard;
 mod kinematics;
 mod procedure;
 mod progress;
+mod record;
+mod replay;
+mod replay_csv;
+mod replay_run;
 mod report;
 mod scenario;
+mod scenario_record;
 mod sim;
 mod vehicle_arg;
 
@@ -24,6 +29,8 @@ Examples:
   odocab sim                                         the Cycab, its runtime and the dashboard
   odocab sim --headless --procedure circles50        the same without the dashboard, a report
   odocab scenario all --runs 20                      every estimator on every test run
+  odocab sim --headless --procedure mixed --record run.mcap   a run recorded for Foxglove
+  odocab replay run.mcap --export-tum tum/           the estimators again, bit for bit
   odocab kinematics --speed 2 --steer 15             wheel speeds and angles for one command
   odocab procedure check                             every shipped procedure verified
   odocab bench-data run --scenario figure8 --out r.csv   a simulated run as a logger writes it
@@ -58,6 +65,12 @@ enum Command {
     ///
     /// Example: odocab scenario all --runs 20 --calibration lab.toml
     Scenario(scenario::Args),
+    /// The estimators run again on a recording, against its truth.
+    ///
+    /// An MCAP file of `sim --record` (reproduced bit for bit) or a CSV run; TUM files
+    /// for evo with --export-tum.
+    /// Example: odocab replay run.mcap --export-tum tum/
+    Replay(replay::Args),
     /// Wheel speeds, steering angles, yaw rate and turning radii for one drive command.
     ///
     /// Example: odocab kinematics --config car --speed 3 --steer -12 --json
@@ -111,6 +124,7 @@ fn main() -> ExitCode {
         Command::Kinematics(args) => kinematics::run(&args),
         Command::Scenario(args) => scenario::run(&args),
         Command::Sim(args) => sim::run(&args),
+        Command::Replay(args) => replay::run(&args),
         Command::BenchData(args) => bench_data::run(&args),
         Command::Calibrate(args) => calibrate::run(&args),
         Command::Allan(args) => allan::run(&args),

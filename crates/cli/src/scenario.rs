@@ -2,7 +2,7 @@
 
 use crate::report::{ordered_map, Report};
 use crate::vehicle_arg::{CalibrationMethod, SimulatedVehicle};
-use anyhow::{bail, Result};
+use anyhow::{bail, Context, Result};
 use odocab_eval::calib::file::GyroSection;
 use odocab_eval::calibration_drive::LabCalibration;
 use odocab_eval::sim::{scenario, Scenario, SCENARIOS};
@@ -28,6 +28,9 @@ pub struct Args {
     /// Print one JSON document instead of the tables.
     #[arg(long)]
     json: bool,
+    /// Record every run to DIR/SCENARIO-SEED.mcap (for `odocab replay` and Foxglove).
+    #[arg(long, value_name = "DIR")]
+    record: Option<std::path::PathBuf>,
 }
 
 /// What the estimators were told, as the report gives it.
@@ -401,6 +404,10 @@ pub fn run(args: &Args) -> Result<()> {
     } else {
         vec![scenario(&args.name)?]
     };
+    if let Some(dir) = &args.record {
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("--record: cannot create {}", dir.display()))?;
+    }
     let drive = CalibrationDrive::default();
     let spinner = crate::progress::spinner("calibrating");
     let (calibration, lab) = args.vehicle.calibrate(&drive, &vehicle, &settings)?;
@@ -417,8 +424,28 @@ pub fn run(args: &Args) -> Result<()> {
             law: args.vehicle.wheel_law,
             scenario: s,
         };
-        let results =
-            experiment.monte_carlo_observed(args.seed, args.runs, threads, &|| bar.inc(1))?;
+        let campaign = args
+            .record
+            .as_deref()
+            .map(|dir| crate::scenario_record::Campaign {
+                dir,
+                scenario: s.name,
+                vehicle: &vehicle,
+                settings: &settings,
+                calibration: &calibration,
+                flags: &args.vehicle,
+            });
+        let observers = |seed| match &campaign {
+            Some(c) => c.observer(seed),
+            None => Ok(None),
+        };
+        let results = experiment.monte_carlo_observed(
+            args.seed,
+            args.runs,
+            threads,
+            &|| bar.inc(1),
+            &observers,
+        )?;
         let summary = summarize(&results);
         docs.push(ScenarioDoc::new(&vehicle, args, s, &results, &summary));
     }

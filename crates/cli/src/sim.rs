@@ -7,7 +7,7 @@ use crate::vehicle_arg::SimulatedVehicle;
 use anyhow::{bail, Context, Result};
 use odocab_eval::filter::Calibration;
 use odocab_eval::metrics::Track;
-use odocab_eval::registry::estimators;
+use odocab_eval::registry::{build_all, setups};
 use odocab_eval::sim::{FaultSchedule, Simulator};
 use odocab_eval::{summarize, CalibrationDrive, EndError, RunResult};
 use odocab_runtime::{
@@ -52,6 +52,10 @@ pub struct Args {
     /// List the shipped procedures and exit.
     #[arg(long)]
     pub(crate) list_procedures: bool,
+    /// Record the run (every frame, command, estimate, event, the configuration) to
+    /// an MCAP file, for `odocab replay` and Foxglove.
+    #[arg(long, value_name = "FILE.mcap")]
+    pub(crate) record: Option<String>,
     /// Dashboard: the address to listen on (port 0: any free port).
     #[arg(long, default_value = odocab_server::DEFAULT_BIND, value_name = "ADDR")]
     pub(crate) bind: std::net::SocketAddr,
@@ -65,6 +69,11 @@ pub struct Args {
     /// Dashboard: telemetry messages per second.
     #[arg(long, default_value_t = 50.0, value_name = "HZ")]
     pub(crate) telemetry_hz: f64,
+    /// Dashboard: also serve the live Foxglove bridge (Foxglove's WebSocket protocol) on
+    /// ADDR, e.g. 127.0.0.1:8765 (port 0: any free port); loopback unless --allow-remote.
+    /// Its teleop drives without the token: docs/foxglove.md.
+    #[arg(long, value_name = "ADDR")]
+    pub(crate) foxglove: Option<std::net::SocketAddr>,
 }
 
 impl Args {
@@ -132,6 +141,9 @@ pub fn run(args: &Args) -> Result<()> {
         }
         return crate::dashboard::run(args, prepare(args)?);
     }
+    if args.foxglove.is_some() {
+        bail!("--foxglove serves the live vehicle beside the dashboard: drop --headless (a headless run can be recorded with --record and opened in Foxglove)");
+    }
     let Prepared {
         vehicle,
         sim,
@@ -144,7 +156,8 @@ pub fn run(args: &Args) -> Result<()> {
         None if args.procedure == "manual" => 10.0,
         None => 3600.0,
     };
-    let est = estimators(&calibration, &sim)?;
+    let setups = setups(&calibration, &sim)?;
+    let est = build_all(&setups)?;
     let names: Vec<&'static str> = est.iter().map(|e| e.name()).collect();
     let runtime_settings = RuntimeSettings {
         law: args.vehicle.wheel_law,
@@ -158,6 +171,7 @@ pub fn run(args: &Args) -> Result<()> {
     };
     let (mut runtime, station, _reader) =
         Runtime::simulated(sim, pace, runtime_settings, catalogue, index, est)?;
+    let recording = crate::record::attach(args, &vehicle, &setups, &mut runtime)?;
     let realtime = (!args.lockstep).then(|| enter_realtime(50));
     for w in realtime.iter().flat_map(|r| r.warnings.iter()) {
         eprintln!("warning: {w}");
@@ -197,6 +211,9 @@ pub fn run(args: &Args) -> Result<()> {
         run_on(WallClock::new()?, executor_settings, &mut cycle)?
     };
     drop(station);
+    // The tap's sender goes, so the writer drains its queue and closes the file.
+    drop(runtime.take_tap());
+    let recording = recording.map(|h| h.finish()).transpose()?;
     let truth = runtime.backend().simulator().truth();
     let result = RunResult {
         seed: args.seed,
@@ -244,6 +261,7 @@ pub fn run(args: &Args) -> Result<()> {
                 .collect(),
         },
         estimators: EstimatorDocs::new(&summary),
+        recording: recording.as_ref().map(crate::record::RecordingDoc::new),
     };
     crate::report::emit(&report, args.json)
 }
@@ -299,6 +317,8 @@ struct HeadlessReport {
     compute_us: LatencyDoc,
     exceptions: ExceptionsDoc,
     estimators: EstimatorDocs,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    recording: Option<crate::record::RecordingDoc>,
 }
 
 impl Report for HeadlessReport {
@@ -336,7 +356,11 @@ impl Report for HeadlessReport {
             "exceptions: type 1 {}, type 2 {}, type 3 {}{by_event}",
             self.exceptions.type1, self.exceptions.type2, self.exceptions.type3,
         )?;
-        self.estimators.write_table(out)
+        self.estimators.write_table(out)?;
+        if let Some(r) = &self.recording {
+            writeln!(out, "{}", r.line())?;
+        }
+        Ok(())
     }
 }
 

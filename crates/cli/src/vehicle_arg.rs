@@ -88,6 +88,38 @@ impl SimulatedVehicle {
     }
 }
 
+/// What a recording keeps of these flags: the vehicle, the simulator's settings and the
+/// calibration, each as given (a file's text), and the wheel law.
+pub fn describe(
+    v: &SimulatedVehicle,
+    config: &mut std::collections::BTreeMap<String, String>,
+) -> Result<()> {
+    let text =
+        |path: &str| std::fs::read_to_string(path).with_context(|| format!("cannot read {path}"));
+    let vehicle = match v.config.as_deref() {
+        Some(c) if Path::new(c).exists() => text(c)?,
+        Some(name) => name.to_string(),
+        None => "cycab".to_string(),
+    };
+    config.insert("vehicle".into(), vehicle);
+    let sim = match v.sim_config.as_deref() {
+        Some(path) => text(path)?,
+        None => "shipped".to_string(),
+    };
+    config.insert("sim_config".into(), sim);
+    config.insert(
+        "wheel_law".into(),
+        format!("{:?}", v.wheel_law).to_lowercase(),
+    );
+    let calibration = match &v.calibration {
+        CalibrationMethod::Drive => "drive".to_string(),
+        CalibrationMethod::Nominal => "nominal".to_string(),
+        CalibrationMethod::File(path) => text(path)?,
+    };
+    config.insert("calibration".into(), calibration);
+    Ok(())
+}
+
 /// The simulator's settings of `--sim-config FILE`; the shipped ones when absent.
 pub fn load_sim_settings(path: Option<&str>) -> Result<SimSettings> {
     let Some(path) = path else {

@@ -37,4 +37,4 @@ pub use odocab_calib as calib;
 pub use odocab_filter as filter;
 pub use odocab_sim as sim;
 pub use report::{summarize, EstimatorSummary, Summary};
-pub use runner::{Experiment, RunResult};
+pub use runner::{Experiment, Observation, ObserverFactory, RunObserver, RunResult};

@@ -4,11 +4,11 @@
 //! ([`oracle_calibration`]): the only place where truth reaches an estimator, as a
 //! reference bound for what better calibration could buy.
 
-use crate::error::Result;
+use crate::error::{EvalError, Result};
 use odocab_filter::{
     with_wheel_radii, Calibration, Estimator, GyroEkf, ModelEkf, OdometryEstimator, SeedEkf,
 };
-use odocab_model::{Vehicle, WheelLaw};
+use odocab_model::{Pose2, Vehicle, WheelLaw};
 use odocab_sim::{SimSettings, Simulator};
 
 /// The oracle's prior on the gyro's bias: known to 0.01 °/s (it still walks).
@@ -21,15 +21,65 @@ const ORACLE_SCALE_SIGMA: f64 = 5e-4;
 /// `ekf-oracle`, given the truth), starting at the run's true start pose (each run gets
 /// its own; the vector is built once per run, outside the 500 Hz loop).
 pub fn estimators(calibration: &Calibration, sim: &Simulator) -> Result<Vec<Box<dyn Estimator>>> {
+    build_all(&setups(calibration, sim)?)
+}
+
+/// Every estimator of `setups`, built.
+pub fn build_all(setups: &[Setup]) -> Result<Vec<Box<dyn Estimator>>> {
+    setups
+        .iter()
+        .map(|s| build(s.name, &s.calibration, s.start))
+        .collect()
+}
+
+/// One estimator as it is set up: its name, its calibration and its start. A
+/// recording keeps these, so replay builds the very same estimators.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Setup {
+    /// Its name.
+    pub name: &'static str,
+    /// What it is told of the vehicle.
+    pub calibration: Calibration,
+    /// Where it starts.
+    pub start: Pose2,
+}
+
+/// The estimators of [`estimators`], unbuilt.
+pub fn setups(calibration: &Calibration, sim: &Simulator) -> Result<Vec<Setup>> {
     let start = sim.truth().pose;
     let oracle = oracle_calibration(sim.vehicle(), sim)?;
+    let setup = |name, calibration: &Calibration| Setup {
+        name,
+        calibration: calibration.clone(),
+        start,
+    };
     Ok(vec![
-        Box::new(OdometryEstimator::calibrated(calibration, start)?),
-        Box::new(SeedEkf::new(calibration, start)?),
-        Box::new(ModelEkf::new(calibration, start)?),
-        Box::new(GyroEkf::new(calibration, start)?),
-        Box::new(GyroEkf::new(&oracle, start)?.named("ekf-oracle")),
+        setup("odometry", calibration),
+        setup("seed-ekf", calibration),
+        setup("model-ekf", calibration),
+        setup("ekf", calibration),
+        setup("ekf-oracle", &oracle),
     ])
+}
+
+/// Every estimator name [`build`] knows, in table order.
+pub const NAMES: &[&str] = &["odometry", "seed-ekf", "model-ekf", "ekf", "ekf-oracle"];
+
+/// The estimator called `name`, given `calibration`, starting at `start`.
+pub fn build(name: &str, calibration: &Calibration, start: Pose2) -> Result<Box<dyn Estimator>> {
+    Ok(match name {
+        "odometry" => Box::new(OdometryEstimator::calibrated(calibration, start)?),
+        "seed-ekf" => Box::new(SeedEkf::new(calibration, start)?),
+        "model-ekf" => Box::new(ModelEkf::new(calibration, start)?),
+        "ekf" => Box::new(GyroEkf::new(calibration, start)?),
+        "ekf-oracle" => Box::new(GyroEkf::new(calibration, start)?.named("ekf-oracle")),
+        other => {
+            return Err(EvalError::Invalid(format!(
+                "unknown estimator {other:?}; known: {}",
+                NAMES.join(", ")
+            )))
+        }
+    })
 }
 
 /// `ekf`'s calibration with the simulator's truth: the true rolling radii, the gyro's

@@ -5,7 +5,7 @@ use crate::error::{EvalError, Result};
 use crate::metrics::{RunMetrics, Track};
 use crate::registry::estimators;
 use odocab_filter::{Calibration, Estimator};
-use odocab_model::{DriveCommand, Pose2, Vehicle, WheelLaw};
+use odocab_model::{ActuatorCommand, DriveCommand, Pose2, SensorFrame, Vehicle, WheelLaw};
 use odocab_sim::{Scenario, Script, SimSettings, Simulator, Truth};
 
 /// What to run: a vehicle, the simulator's settings, a wheel law, a scenario, and what
@@ -43,7 +43,35 @@ pub struct RunResult {
 }
 
 /// Frames between two trajectory samples (10 Hz at 500 Hz).
-const SAMPLE_EVERY: u64 = 50;
+pub const SAMPLE_EVERY: u64 = 50;
+
+/// A run after one frame, as an observer sees it.
+pub struct Observation<'a> {
+    /// The frame's index (0: the frame before anything is commanded).
+    pub index: u64,
+    /// The frame.
+    pub frame: &'a SensorFrame,
+    /// The command the estimators were given with it.
+    pub command: &'a DriveCommand,
+    /// What the actuators were told for the period that produced it (none before the
+    /// first).
+    pub actuators: Option<&'a ActuatorCommand>,
+    /// The truth at the frame.
+    pub truth: &'a Truth,
+    /// The estimators, updated with the frame.
+    pub estimators: &'a [Box<dyn Estimator>],
+}
+
+/// What watches one run of a campaign (a recorder): every frame, then the end.
+pub trait RunObserver {
+    /// After every frame.
+    fn observe(&mut self, observation: &Observation<'_>);
+    /// Once, with the truth at the end.
+    fn finish(self: Box<Self>, truth: &Truth) -> Result<()>;
+}
+
+/// Makes the observer of the run with a seed (`None`: not observed).
+pub type ObserverFactory<'a> = dyn Fn(u64) -> Result<Option<Box<dyn RunObserver>>> + Sync + 'a;
 
 impl Experiment<'_> {
     /// The scenario's script for this vehicle.
@@ -53,14 +81,35 @@ impl Experiment<'_> {
 
     /// One run with `seed`.
     pub fn run(&self, script: &Script, seed: u64) -> Result<RunResult> {
-        self.run_observed(script, seed, |_, _| {})
+        self.run_observed(script, seed, |_| {})
     }
 
-    /// One run with `seed`, calling `observer` after every frame with the truth and the
-    /// estimators (for trajectory metrics: ATE, RPE, NEES).
+    /// One run with `seed`, watched by `observer` when there is one.
+    fn run_with(
+        &self,
+        script: &Script,
+        seed: u64,
+        observer: Option<Box<dyn RunObserver>>,
+    ) -> Result<RunResult> {
+        let Some(mut observer) = observer else {
+            return self.run(script, seed);
+        };
+        let mut end = None;
+        let result = self.run_observed(script, seed, |o| {
+            observer.observe(o);
+            end = Some(*o.truth);
+        })?;
+        if let Some(truth) = end {
+            observer.finish(&truth)?;
+        }
+        Ok(result)
+    }
+
+    /// One run with `seed`, calling `observer` after every frame with the frame, the
+    /// command, the truth and the estimators.
     pub fn run_observed<F>(&self, script: &Script, seed: u64, mut observer: F) -> Result<RunResult>
     where
-        F: FnMut(&Truth, &[Box<dyn Estimator>]),
+        F: FnMut(&Observation<'_>),
     {
         let mut sim = Simulator::new(self.vehicle, self.settings, self.law, seed)?;
         let mut estimators = estimators(self.calibration, &sim)?;
@@ -76,17 +125,38 @@ impl Experiment<'_> {
         for e in estimators.iter_mut() {
             e.update(sim.frame(), &DriveCommand::default())?;
         }
+        observer(&Observation {
+            index: 0,
+            frame: sim.frame(),
+            command: &DriveCommand::default(),
+            actuators: None,
+            truth: &sim.truth(),
+            estimators: &estimators,
+        });
         let mut command = script.command_at(sim.frame().time);
-        observer(&sim.truth(), &estimators);
         record(&mut tracks, &sim.truth(), &estimators);
         let period = sim.period().as_secs_f64();
         let frames = (script.duration_s() / period).ceil() as u64;
         for k in 1..=frames {
-            let frame = sim.step(&command);
+            // What `Simulator::step` does, with the actuators kept for the observer.
+            let actuators = ActuatorCommand::from_drive(
+                self.vehicle,
+                self.law,
+                &command,
+                sim.frame().steer_rad,
+            );
+            let frame = *sim.step_actuators(&actuators);
             for e in estimators.iter_mut() {
-                e.update(frame, &command)?;
+                e.update(&frame, &command)?;
             }
-            observer(&sim.truth(), &estimators);
+            observer(&Observation {
+                index: k,
+                frame: &frame,
+                command: &command,
+                actuators: Some(&actuators),
+                truth: &sim.truth(),
+                estimators: &estimators,
+            });
             if k % SAMPLE_EVERY == 0 || k == frames {
                 record(&mut tracks, &sim.truth(), &estimators);
             }
@@ -114,17 +184,18 @@ impl Experiment<'_> {
         runs: usize,
         threads: usize,
     ) -> Result<Vec<RunResult>> {
-        self.monte_carlo_observed(first_seed, runs, threads, &|| {})
+        self.monte_carlo_observed(first_seed, runs, threads, &|| {}, &|_| Ok(None))
     }
 
-    /// The same, calling `run_done` (from the worker threads) as each run ends: a
-    /// progress bar's tick.
+    /// The same, calling `run_done` (from the worker threads) as each run ends (a
+    /// progress bar's tick), each run watched by the observer `observers` makes for it.
     pub fn monte_carlo_observed(
         &self,
         first_seed: u64,
         runs: usize,
         threads: usize,
         run_done: &(dyn Fn() + Sync),
+        observers: &ObserverFactory<'_>,
     ) -> Result<Vec<RunResult>> {
         if runs == 0 {
             return Err(EvalError::NoRuns);
@@ -144,7 +215,7 @@ impl Experiment<'_> {
                             .skip(w)
                             .step_by(threads)
                             .map(|&s| {
-                                let result = self.run(script, s);
+                                let result = self.run_with(script, s, observers(s)?);
                                 run_done();
                                 result
                             })

@@ -5,9 +5,10 @@
 use crate::error::FilterError;
 use odocab_model::geometry::VehicleParams;
 use odocab_model::{GyroCalibration, PerWheel, Vehicle};
+use serde::{Deserialize, Serialize};
 
 /// An estimator's calibration.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Calibration {
     /// The vehicle's geometry, wheel radii and encoders as the estimator believes them.
     pub vehicle: Vehicle,
@@ -34,7 +35,7 @@ pub struct Calibration {
 }
 
 /// φ = gain·reading + offset: what a steering sensor's reading stands for.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SteerCalibration {
     /// Gain, rad per unit of the reading (1 for a reading already in rad).
     pub gain: f64,
@@ -56,7 +57,7 @@ impl SteerCalibration {
 }
 
 /// A gyro's noise as an Allan deviation gives it.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct GyroNoise {
     /// White rate noise (angle random walk), rad/√s: a sample at rate f has σ = N·√f.
     pub white_rad_per_sqrt_s: f64,
@@ -65,7 +66,7 @@ pub struct GyroNoise {
 }
 
 /// The seed's odometry noise (digest §7): σ_s² = k_ss·|Δs|, σ_θ² = k_θs·|Δs| + k_θθ·|Δθ|.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct OdometryNoise {
     /// Distance noise, m²/m.
     pub k_ss: f64,

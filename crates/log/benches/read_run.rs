@@ -98,7 +98,9 @@ fn bench(c: &mut Criterion, path: &Path, bytes: u64, rows: usize) {
 }
 
 fn main() {
-    let test_mode = std::env::args().any(|a| a == "--test");
+    // Once each, small: `cargo bench -- --test`, or `cargo test` (which omits --bench).
+    let test_mode =
+        std::env::args().any(|a| a == "--test") || !std::env::args().any(|a| a == "--bench");
     let seconds = if test_mode { 60.0 } else { 3600.0 };
     let dir: PathBuf =
         std::env::temp_dir().join(format!("odocab-log-bench-{}", std::process::id()));

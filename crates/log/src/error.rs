@@ -36,6 +36,16 @@ pub enum LogError {
         /// What is wrong, and what was expected.
         message: String,
     },
+    /// A recording damaged or not what the format says, at a byte offset.
+    #[error("{}: byte {offset}: {message}", path.display())]
+    Recording {
+        /// The file.
+        path: PathBuf,
+        /// Where the damage (or the record refused) starts.
+        offset: u64,
+        /// What is wrong.
+        message: String,
+    },
     /// The file as a whole does not make a usable run (no rows, no overlap with its
     /// truth, a mapping that contradicts itself).
     #[error("{}: {message}", path.display())]

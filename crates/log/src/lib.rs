@@ -8,11 +8,18 @@
 //!   native CSV columns or in a foreign file's columns through a TOML mapping, into an
 //!   [`odocab_model::run::RecordedRun`]; and the native writer.
 //! - [`bench_csv`]: the gyro bench's files (rate-table runs, static recordings).
+//! - [`recording`]: MCAP recordings of live runs (raw frames, commands, estimates,
+//!   events, configuration), written without blocking the loop and read back exactly.
+//! - [`foxglove_msgs`]: odocab's values on Foxglove's standard schemas.
+//! - [`tum`]: planar trajectories in the TUM format, for evo (`evo_ape tum`).
 //!
 //! Formats, with examples: `docs/formats.md`.
 
 pub mod bench_csv;
 pub mod error;
+pub mod foxglove_msgs;
+pub mod recording;
 pub mod run_csv;
+pub mod tum;
 
 pub use error::{LogError, Result};

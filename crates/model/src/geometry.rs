@@ -7,13 +7,15 @@
 //! track 0). Wheel positions are in the body frame, from R, x forward and y left.
 
 use crate::error::{ModelError, Result};
+use serde::{Deserialize, Serialize};
 use std::f64::consts::FRAC_PI_2;
 
 /// The most wheels a vehicle has.
 pub const MAX_WHEELS: usize = 4;
 
 /// Which wheel.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum WheelId {
     /// Front left.
     FrontLeft,
@@ -62,7 +64,8 @@ impl WheelId {
 }
 
 /// How the wheels are steered.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum VehicleKind {
     /// Front and rear axles steer, the rear by −k·φ (the Cycab).
     FourWheelSteering,
@@ -84,7 +87,8 @@ impl VehicleKind {
 }
 
 /// Which wheels are driven by motors.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum Traction {
     /// Every wheel (the Cycab: one motor per wheel).
     All,
@@ -131,7 +135,7 @@ pub struct Wheel {
 }
 
 /// The wheel encoders: resolution and counter width.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct EncoderSpec {
     /// Counts per wheel revolution (after any gearbox), counts/rev.
     pub counts_per_rev: u32,
@@ -148,7 +152,7 @@ impl EncoderSpec {
 
 /// Unchecked vehicle parameters, as read from a configuration file or written in code.
 /// [`Vehicle::new`] checks them once; the rest of the code only sees a [`Vehicle`].
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct VehicleParams {
     /// A short name, e.g. `cycab`.
     pub name: String,
@@ -178,6 +182,19 @@ pub struct VehicleParams {
     pub encoder: EncoderSpec,
     /// Wheels that carry an encoder.
     pub encoder_wheels: Vec<WheelId>,
+}
+
+impl From<Vehicle> for VehicleParams {
+    fn from(vehicle: Vehicle) -> VehicleParams {
+        VehicleParams::of(&vehicle)
+    }
+}
+
+impl TryFrom<VehicleParams> for Vehicle {
+    type Error = ModelError;
+    fn try_from(params: VehicleParams) -> Result<Vehicle> {
+        Vehicle::new(params)
+    }
 }
 
 impl VehicleParams {
@@ -212,7 +229,10 @@ impl VehicleParams {
 
 /// A checked vehicle: every value is physically possible, so the kinematics never
 /// divides by zero inside the steering range.
-#[derive(Clone, Debug, PartialEq)]
+/// Serialized as its [`VehicleParams`], and checked again when read (a recording
+/// keeps the vehicle its estimators were given).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(into = "VehicleParams", try_from = "VehicleParams")]
 pub struct Vehicle {
     name: String,
     kind: VehicleKind,

@@ -5,6 +5,7 @@
 use crate::geometry::{PerWheel, Vehicle};
 use crate::time::Time;
 use crate::wheel_law::{wheel_commands, WheelLaw};
+use serde::{Deserialize, Serialize};
 
 /// One sample of every sensor, as the hardware gives it (raw, uncalibrated).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -89,7 +90,7 @@ pub fn clamp_or_zero(value: f64, limit: f64) -> f64 {
 
 /// The rate gyro's characteristic V = V0 + s·ω (seed §3, digest §9), with s already
 /// including cos α for the mounting, and its linear range.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct GyroCalibration {
     /// Output at zero rate, V (≈ 2.5 V).
     pub zero_rate_v: f64,
@@ -107,7 +108,7 @@ pub struct GyroCalibration {
 /// The characteristic's shape, inverted: ω = y + c₃·y³ with y = (V − V0)/s₊ when that
 /// is ≥ 0, else (V − V0)/s₋ (seed §3's line with the halves' asymmetry and a cubic
 /// nonlinearity; `docs/gyro.md`, "The shape").
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct GyroShape {
     /// Scale of the positive-rate half at zero rate, V per rad/s.
     pub scale_positive_v_per_rad_s: f64,

@@ -18,6 +18,7 @@ use crate::laws::{BatteryWatch, DriverLaw, StopLaw};
 use crate::link::{self, Notice, Request, Station};
 use crate::procedure::{Actuation, Position, State, TaskKind};
 use crate::settings::RuntimeSettings;
+use crate::tap::{Tap, TickRecord};
 use crate::task::{BatteryTask, DriveTask, Inputs, Monitor, ScriptTask, StopTask, Task};
 use crate::telemetry::{
     EstimateSnapshot, Telemetry, TelemetryReader, TelemetryWriter, MAX_ESTIMATORS,
@@ -86,6 +87,8 @@ pub struct Runtime<B: VehicleBackend> {
     max_jitter_us: f64,
     previous: Events,
     stats: RuntimeStats,
+    actuators: Option<ActuatorCommand>,
+    tap: Option<Box<dyn Tap<B>>>,
 }
 
 impl Runtime<SimBackend> {
@@ -165,6 +168,8 @@ impl<B: VehicleBackend> Runtime<B> {
             max_jitter_us: 0.0,
             previous: Events::NONE,
             stats: RuntimeStats::default(),
+            actuators: None,
+            tap: None,
         };
         for t in r.scripts.iter_mut() {
             t.init();
@@ -176,6 +181,19 @@ impl<B: VehicleBackend> Runtime<B> {
     pub fn add_monitor(&mut self, mut monitor: Monitor) {
         monitor.init();
         self.monitors.push(monitor);
+    }
+
+    /// Sets what watches every tick and notice (a recorder), replacing any.
+    pub fn set_tap(&mut self, tap: Box<dyn Tap<B>>) {
+        self.tap = Some(tap);
+    }
+
+    /// Removes the tap after telling it the run has ended (a recorder's sender,
+    /// dropped to close its file).
+    pub fn take_tap(&mut self) -> Option<Box<dyn Tap<B>>> {
+        let mut tap = self.tap.take()?;
+        tap.end(&self.backend);
+        Some(tap)
     }
 
     /// The backend.
@@ -246,6 +264,7 @@ impl<B: VehicleBackend> Runtime<B> {
         }
         self.watch
             .step(&frame, self.in_force.steer_rad, &mut events);
+        let given = self.in_force;
         for e in self.estimators.iter_mut() {
             if e.update(&frame, &self.in_force).is_err() {
                 self.stats.estimator_errors += 1;
@@ -257,6 +276,20 @@ impl<B: VehicleBackend> Runtime<B> {
         self.announce_actuated(command.is_some());
         self.publish(&frame, live, tick);
         self.stats.cycles += 1;
+        if let (Some(tap), Some(actuators)) = (self.tap.as_mut(), self.actuators.as_ref()) {
+            let jitter_us = tick.jitter().as_nanos() as f64 * 1e-3;
+            let record = TickRecord {
+                tick,
+                frame: &frame,
+                given,
+                actuators,
+                estimators: &self.estimators,
+                stats: &self.stats,
+                jitter_us,
+                max_jitter_us: self.max_jitter_us,
+            };
+            tap.tick(&record, &self.backend);
+        }
         let ended = matches!(self.state.position, Position::Ended(_));
         if ended && self.settings.exit_when_ended {
             ControlFlow::Break(())
@@ -318,7 +351,7 @@ impl<B: VehicleBackend> Runtime<B> {
             return self.refuse(now, "no e-stop to reset");
         }
         self.estop = false;
-        self.link.notify(Notice::EstopReset {
+        self.notify(Notice::EstopReset {
             t_s: link::secs(now),
         });
         if let Some(home) = self.settings.home {
@@ -353,16 +386,24 @@ impl<B: VehicleBackend> Runtime<B> {
         self.state = self.automaton().start();
         self.state.context = context;
         if let Some(name) = self.catalogue.name(index) {
-            self.link.notify(Notice::ProcedureStarted {
+            self.notify(Notice::ProcedureStarted {
                 t_s: link::secs(now),
                 name,
             });
         }
     }
 
+    /// A notice to the station, and to the tap.
+    fn notify(&mut self, notice: Notice) {
+        if let Some(tap) = self.tap.as_mut() {
+            tap.notice(&notice);
+        }
+        self.link.notify(notice);
+    }
+
     fn refuse(&mut self, now: Time, reason: &'static str) {
         self.stats.refused += 1;
-        self.link.notify(Notice::Refused {
+        self.notify(Notice::Refused {
             t_s: link::secs(now),
             reason,
         });
@@ -380,7 +421,7 @@ impl<B: VehicleBackend> Runtime<B> {
                 if !self.previous.contains(e) {
                     self.stats.exceptions[usize::from(level.number() - 1)] += 1;
                     self.stats.by_event[e as usize] += 1;
-                    self.link.notify(Notice::Exception {
+                    self.notify(Notice::Exception {
                         t_s: link::secs(now),
                         event: e,
                         level,
@@ -405,7 +446,7 @@ impl<B: VehicleBackend> Runtime<B> {
             Position::Start | Position::Ended(_) => None,
         };
         if let (Some(step), Some(name)) = (moved, self.catalogue.name(self.procedure)) {
-            self.link.notify(Notice::Step {
+            self.notify(Notice::Step {
                 t_s: link::secs(now),
                 name,
                 step,
@@ -417,7 +458,7 @@ impl<B: VehicleBackend> Runtime<B> {
             matches!(before.position, Position::Ended(_)),
         ) {
             if let Some(name) = self.catalogue.name(self.procedure) {
-                self.link.notify(Notice::ProcedureEnded {
+                self.notify(Notice::ProcedureEnded {
                     t_s: link::secs(now),
                     name,
                     outcome,
@@ -552,6 +593,7 @@ impl<B: VehicleBackend> Runtime<B> {
             }),
             steer_rad: actuators.steer_rad,
         };
+        self.actuators = Some(actuators);
         if self.backend.write(&actuators).is_err() {
             self.pending.insert(Event::TaskFailed);
         }

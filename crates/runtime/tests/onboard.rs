@@ -36,10 +36,13 @@ fn lockstep_gives_the_batch_runners_estimates_bit_for_bit() {
     let frames = (script.duration_s() / 0.002).ceil() as u64;
     let mut batch = Vec::new();
     experiment
-        .run_observed(&script, 7, |truth, est| {
+        .run_observed(&script, 7, |o| {
             batch.push((
-                truth.pose,
-                est.iter().map(|e| e.estimate()).collect::<Vec<_>>(),
+                o.truth.pose,
+                o.estimators
+                    .iter()
+                    .map(|e| e.estimate())
+                    .collect::<Vec<_>>(),
             ));
         })
         .expect("batch run");

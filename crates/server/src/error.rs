@@ -15,6 +15,25 @@ pub enum ServerError {
         /// The address asked for.
         addr: SocketAddr,
     },
+    /// A non-loopback `--foxglove` address was asked for without saying so.
+    #[error(
+        "--foxglove {addr}: not a loopback address; Foxglove clients drive without the \
+         token, so anyone who can reach it could drive the vehicle (pass --allow-remote to \
+         do so anyway)"
+    )]
+    RemoteFoxglove {
+        /// The address asked for.
+        addr: SocketAddr,
+    },
+    /// The Foxglove bridge could not start (the address in use, not ours…).
+    #[error("cannot start the Foxglove bridge on {addr}")]
+    Foxglove {
+        /// The address asked for.
+        addr: SocketAddr,
+        /// Why.
+        #[source]
+        source: foxglove::FoxgloveError,
+    },
     /// The address cannot be listened on (in use, not ours, no permission).
     #[error("cannot listen on {addr}")]
     Bind {

@@ -219,6 +219,12 @@ impl Shared {
         if !same_secret(token, &self.settings.token) {
             return Err("take_control: wrong token");
         }
+        self.claim(client)
+    }
+
+    /// Takes control for `client` if no one else holds it, without a token: for the
+    /// Foxglove bridge, which the command line enabled (`docs/foxglove.md`).
+    pub(crate) fn claim(&self, client: u64) -> Result<bool, &'static str> {
         let mut d = lock(&self.driver);
         match d.holder {
             Some(h) if h == client => Ok(false),

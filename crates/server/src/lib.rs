@@ -6,7 +6,9 @@
 //! - `GET /api/telemetry`: the latest snapshot, the WebSocket's `telemetry` message;
 //! - `GET /metrics`: Prometheus text ([`metrics`]);
 //! - `/ws`: one WebSocket per client, JSON messages each `{"type": …}` ([`protocol`],
-//!   `docs/protocol.md`).
+//!   `docs/protocol.md`);
+//! - optionally, the live Foxglove bridge on its own port ([`bridge`],
+//!   [`Server::start_foxglove`], `docs/foxglove.md`).
 //!
 //! Safety, as on a vehicle driven over a network: every client is a viewer until it
 //! takes control with the driver token; one driver at a time; the runtime brakes
@@ -14,7 +16,9 @@
 //! releases control; an e-stop is taken from anyone and only the driver's reset clears
 //! it; malformed or absurd commands get an `error` and change nothing; each client is
 //! rate-limited and a slow one never delays the others. The server binds loopback
-//! unless told otherwise ([`ServerSettings::allow_remote`]).
+//! unless told otherwise ([`ServerSettings::allow_remote`]). The Foxglove bridge, when
+//! started, is one more driver of the same lock, without the token: its being enabled
+//! (on loopback unless allowed) is its authorization.
 //!
 //! Threads: the runtime runs on its own ([`OnboardLoop`]); a task polls its telemetry
 //! at [`ServerSettings::telemetry_hz`] and serializes each snapshot once for all
@@ -53,6 +57,7 @@
 //! ```
 
 pub mod assets;
+pub mod bridge;
 pub mod error;
 mod fanout;
 mod hub;
@@ -60,8 +65,10 @@ pub mod metrics;
 pub mod onboard_loop;
 pub mod protocol;
 pub mod ratelimit;
+pub mod record_tap;
 mod session;
 
+pub use bridge::FoxgloveSettings;
 pub use error::{Result, ServerError};
 pub use metrics::{LatencyReport, Metrics, MetricsSnapshot};
 pub use onboard_loop::{OnboardLoop, OnboardReport};
@@ -265,6 +272,17 @@ impl Server {
     /// The address it listens on (the OS's choice of port for port 0).
     pub fn local_addr(&self) -> SocketAddr {
         self.addr
+    }
+
+    /// Starts the live Foxglove bridge beside the dashboard (`docs/foxglove.md`), on the
+    /// current tokio runtime, serving until this server shuts down; `vehicle` gives its
+    /// outline and the teleop's kinematics. Returns the address it listens on.
+    pub async fn start_foxglove(
+        &self,
+        settings: FoxgloveSettings,
+        vehicle: &odocab_model::Vehicle,
+    ) -> Result<SocketAddr> {
+        bridge::start(self.shared.clone(), settings, vehicle).await
     }
 
     /// The live counters and the latency histogram.

@@ -74,6 +74,8 @@ impl OnboardLoop {
                 });
                 let cycles = stats.summary();
                 let braked = runtime.brake().is_ok();
+                // A recorder's tap: its end record, then its sender goes and the file closes.
+                drop(runtime.take_tap());
                 OnboardReport {
                     cycles,
                     runtime: *runtime.stats(),

@@ -322,7 +322,7 @@ impl Session {
 
 /// A `drive`'s values are numbers (JSON has no NaN or infinity, and the parser refuses
 /// numbers beyond f64), but may still be nonsense.
-fn check_drive(speed: f64, steer: f64, t_ms: Option<f64>) -> Result<(), String> {
+pub(crate) fn check_drive(speed: f64, steer: f64, t_ms: Option<f64>) -> Result<(), String> {
     if !speed.is_finite() || speed.abs() > ABSURD_SPEED_M_S {
         return Err(format!(
             "drive: speed {speed} m/s out of range (|speed| ≤ {ABSURD_SPEED_M_S}; beyond the \

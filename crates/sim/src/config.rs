@@ -214,6 +214,8 @@ section!(
         drive_efficiency: f64 = 0.8,
         /// State of charge at the start, in [0, 1].
         initial_soc: f64 = 1.0,
+        /// Resolution of the pack voltage's reading, V (0: exact).
+        resolution_v: f64 = 0.01,
     }
 );
 
@@ -400,6 +402,7 @@ impl SimConfig {
         )?;
         non_negative("battery.internal_resistance_ohm", p.internal_resistance_ohm)?;
         non_negative("battery.electronics_w", p.electronics_w)?;
+        non_negative("battery.resolution_v", p.resolution_v)?;
         let e = p.drive_efficiency;
         check(
             "battery.drive_efficiency",

@@ -10,7 +10,7 @@ use odocab_model::geometry::EncoderSpec;
 use odocab_model::{wrap_angle, GyroCalibration};
 
 /// Rounds `value` to a multiple of `step` (no rounding when `step` is 0).
-fn quantize(value: f64, step: f64) -> f64 {
+pub(crate) fn quantize(value: f64, step: f64) -> f64 {
     if step > 0.0 {
         (value / step).round() * step
     } else {

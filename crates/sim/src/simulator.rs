@@ -62,6 +62,7 @@ pub struct Simulator {
     gyro: Gyro,
     compass: Compass,
     battery: Battery,
+    battery_resolution_v: f64,
     substeps: u32,
     dt_physics: f64,
     period: Duration,
@@ -110,6 +111,7 @@ impl Simulator {
             gyro: Gyro::new(c, 1.0 / sensor_hz, Rng::stream(seed, stream::GYRO)),
             compass: Compass::new(c, Rng::stream(seed, stream::COMPASS)),
             battery: Battery::new(&c.battery),
+            battery_resolution_v: c.battery.resolution_v,
             substeps: c.integration.physics_hz / c.integration.sensor_hz,
             dt_physics: 1.0 / f64::from(c.integration.physics_hz),
             period: Duration::from_nanos(1_000_000_000 / i64::from(c.integration.sensor_hz)),
@@ -173,7 +175,7 @@ impl Simulator {
                 Some(GyroOverride::Pinned(rail)) => self.gyro.rail_v(rail),
             },
             compass_rad: self.compass.sample(self.frame_index, sensed_heading),
-            battery_v: self.battery.voltage(),
+            battery_v: crate::sensors::quantize(self.battery.voltage(), self.battery_resolution_v),
         };
         self.frame_delay = fx.delay;
         self.frame_index += 1;

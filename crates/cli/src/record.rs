@@ -1,0 +1,123 @@
+//! `--record FILE.mcap`: the recording's header (the estimators' setups, the
+//! configuration in use), started with the runtime's tap (`odocab_server::record_tap`).
+
+use anyhow::{Context, Result};
+use odocab_eval::registry::Setup;
+use odocab_log::recording::{
+    create_recording, EstimatorSetup, RecordSender, RecordingHandle, RecordingHeader,
+    RecordingSummary, WriteOptions,
+};
+use odocab_model::Vehicle;
+use odocab_runtime::SimBackend;
+use odocab_server::record_tap::RecordTap;
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// The header of a recording of `setups` on `vehicle`.
+pub fn header(
+    vehicle: &Vehicle,
+    setups: &[Setup],
+    config: BTreeMap<String, String>,
+) -> Result<RecordingHeader> {
+    let estimators = setups
+        .iter()
+        .map(|s| {
+            Ok(EstimatorSetup {
+                name: s.name.to_string(),
+                calibration_json: serde_json::to_string(&s.calibration)
+                    .context("the calibration as JSON")?,
+                start: s.start,
+            })
+        })
+        .collect::<Result<Vec<_>>>()?;
+    Ok(RecordingHeader {
+        software: format!("odocab {}", env!("CARGO_PKG_VERSION")),
+        source: std::env::args().collect::<Vec<_>>().join(" "),
+        vehicle: vehicle.clone(),
+        estimators,
+        config,
+    })
+}
+
+/// The configuration a `sim` recording keeps beside the estimators' setups.
+pub fn sim_config(args: &crate::sim::Args) -> Result<BTreeMap<String, String>> {
+    let mut config = BTreeMap::new();
+    config.insert("command".into(), "sim".into());
+    config.insert("seed".into(), args.seed.to_string());
+    config.insert("procedure".into(), args.procedure.clone());
+    crate::vehicle_arg::describe(&args.vehicle, &mut config)?;
+    Ok(config)
+}
+
+/// The header of a replay's recording: the source's, with the setups replayed.
+pub fn replay_header(source: &RecordingHeader, setups: &[Setup]) -> Result<RecordingHeader> {
+    let mut config = source.config.clone();
+    config.insert("replayed_from".into(), source.source.clone());
+    header(&source.vehicle, setups, config)
+}
+
+/// Creates the recording at `path`.
+pub fn start(path: &str, header: &RecordingHeader) -> Result<(RecordSender, RecordingHandle)> {
+    let (sender, handle) = create_recording(Path::new(path), header, WriteOptions::default())?;
+    Ok((sender, handle))
+}
+
+/// With `--record`, the recording started and its tap set on `runtime`.
+pub fn attach(
+    args: &crate::sim::Args,
+    vehicle: &Vehicle,
+    setups: &[Setup],
+    runtime: &mut odocab_runtime::Runtime<SimBackend>,
+) -> Result<Option<RecordingHandle>> {
+    let Some(path) = &args.record else {
+        return Ok(None);
+    };
+    let header = header(vehicle, setups, sim_config(args)?)?;
+    let (sender, handle) = start(path, &header)?;
+    let sender = if args.lockstep {
+        sender.lossless()
+    } else {
+        sender
+    };
+    runtime.set_tap(Box::new(RecordTap::new(sender)));
+    Ok(Some(handle))
+}
+
+/// What was recorded, for a report.
+#[derive(serde::Serialize)]
+pub struct RecordingDoc {
+    path: String,
+    messages: u64,
+    bytes: u64,
+    dropped: u64,
+}
+
+impl RecordingDoc {
+    /// The summary's figures.
+    pub fn new(summary: &RecordingSummary) -> RecordingDoc {
+        RecordingDoc {
+            path: summary.path.display().to_string(),
+            messages: summary.messages,
+            bytes: summary.bytes,
+            dropped: summary.dropped,
+        }
+    }
+
+    /// One line on what was recorded.
+    pub fn line(&self) -> String {
+        let dropped = if self.dropped > 0 {
+            format!(
+                ", {} entries DROPPED (the writer fell behind)",
+                self.dropped
+            )
+        } else {
+            String::new()
+        };
+        format!(
+            "recorded: {} ({} messages, {:.2} MB){dropped}",
+            self.path,
+            self.messages,
+            self.bytes as f64 / 1e6
+        )
+    }
+}

@@ -1,0 +1,345 @@
+//! `odocab replay`: the estimators run again on a recording (an MCAP file of `sim
+//! --record`, or a CSV run), with the table `scenario` prints against the truth. A
+//! recording replayed with its own setups reproduces its estimates bit for bit, and
+//! the report says how many it compared.
+
+use crate::record::RecordingDoc;
+use crate::replay_run::{replay, Input, Replayed, Reproduction};
+use crate::report::Report;
+use crate::scenario::EstimatorDocs;
+use anyhow::{bail, Context, Result};
+use odocab_eval::filter::Calibration;
+use odocab_eval::registry::{Setup, NAMES};
+use odocab_eval::summarize;
+use odocab_log::recording::{read_recording, ReadMode, Recording};
+use odocab_model::Pose2;
+use serde::Serialize;
+use std::io::{self, Write};
+use std::path::{Path, PathBuf};
+
+/// Arguments of `odocab replay`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// The recording: an MCAP file (`odocab sim --record`), or a CSV run (native
+    /// columns, or a foreign file with --mapping; docs/formats.md).
+    file: PathBuf,
+    /// An estimator to run (repeatable). Default: the recording's; for a CSV run every
+    /// estimator but ekf-oracle.
+    #[arg(long = "estimator", value_name = "NAME")]
+    estimators: Vec<String>,
+    /// A calibration file (docs/formats.md) for the estimators instead of what the
+    /// recording says they were given (ekf-oracle keeps its own).
+    #[arg(long, value_name = "FILE")]
+    calibration: Option<String>,
+    /// CSV run: the TOML mapping of a foreign file's columns.
+    #[arg(long, value_name = "FILE")]
+    mapping: Option<PathBuf>,
+    /// CSV run: the vehicle, a TOML file or a shipped name (cycab, car, tricycle).
+    /// Default: cycab.
+    #[arg(long, value_name = "FILE")]
+    config: Option<String>,
+    /// CSV run: where the truth's tracked point is on the vehicle, body frame from R,
+    /// m (the mapping's `truth.point_m` when it gives one; else 0,0). Without the
+    /// truth's heading, the estimates are compared at that point.
+    #[arg(long, value_name = "DX,DY", value_parser = crate::bench_data_run::parse_offset, allow_hyphen_values = true)]
+    tracker: Option<[f64; 2]>,
+    /// Write the sampled trajectories as TUM files (truth.txt, NAME.txt) into DIR,
+    /// for `evo_ape tum DIR/truth.txt DIR/ekf.txt --align`.
+    #[arg(long, value_name = "DIR")]
+    export_tum: Option<PathBuf>,
+    /// Record the replay to an MCAP file.
+    #[arg(long, value_name = "OUT.mcap")]
+    record: Option<String>,
+    /// Replay what a damaged recording holds before the damage.
+    #[arg(long)]
+    salvage: bool,
+    /// Print one JSON document.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Runs the command.
+pub fn run(args: &Args) -> Result<()> {
+    let is_csv = args
+        .file
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("csv"));
+    let source = if is_csv {
+        crate::replay_csv::load(
+            &args.file,
+            args.mapping.as_deref(),
+            args.config.as_deref(),
+            args.tracker,
+        )?
+    } else {
+        if args.mapping.is_some() || args.config.is_some() || args.tracker.is_some() {
+            bail!("--mapping, --config and --tracker are for CSV runs: a recording names its vehicle and truth");
+        }
+        let mode = if args.salvage {
+            ReadMode::Salvage
+        } else {
+            ReadMode::Strict
+        };
+        read_recording(&args.file, mode)?
+    };
+    let (mut setups, slots, compare) = choose(args, &source)?;
+    crate::replay_csv::adapt(&source.header.config, &mut setups)?;
+    let header = crate::record::replay_header(&source.header, &setups)?;
+    let recording = match &args.record {
+        // Not paced by a clock: the recorder is waited for, never dropped from.
+        Some(path) => crate::record::start(path, &header).map(|(s, h)| Some((s.lossless(), h)))?,
+        None => None,
+    };
+    let input = Input {
+        setups: &setups,
+        frames: &source.frames,
+        commands: &source.commands,
+        truth: &source.truth,
+        end: source.end,
+        recorded: if compare { &source.estimates } else { &[] },
+        slots,
+        tracker: source
+            .header
+            .config
+            .get(crate::replay_csv::TRACKER)
+            .map(|t| crate::bench_data_run::parse_offset(t))
+            .transpose()
+            .map_err(|e| anyhow::anyhow!("the tracked point: {e}"))?,
+    };
+    let replayed = replay(&input, recording.as_ref().map(|(sender, _)| sender))?;
+    let recorded = match recording {
+        Some((sender, handle)) => {
+            drop(sender);
+            Some(RecordingDoc::new(&handle.finish()?))
+        }
+        None => None,
+    };
+    let tum = match &args.export_tum {
+        Some(dir) => Some(export_tum(dir, &replayed)?),
+        None => None,
+    };
+    let report = ReplayReport::new(args, &source, &replayed, tum, recorded);
+    crate::report::emit(&report, args.json)
+}
+
+/// The estimators to replay, the recorded slot each reproduces, and whether the
+/// recorded estimates are to be compared (not when the calibration is replaced).
+fn choose(args: &Args, source: &Recording) -> Result<(Vec<Setup>, Vec<Option<u8>>, bool)> {
+    let vehicle = &source.header.vehicle;
+    let replaced = match &args.calibration {
+        Some(path) => Some(crate::vehicle_arg::load_calibration(path, vehicle)?),
+        None => None,
+    };
+    let recorded: Vec<(Setup, u8)> = source
+        .header
+        .estimators
+        .iter()
+        .enumerate()
+        .map(|(i, e)| {
+            let name = NAMES.iter().find(|n| **n == e.name).with_context(|| {
+                format!("the recording's estimator {:?} is unknown here", e.name)
+            })?;
+            let calibration: Calibration = serde_json::from_str(&e.calibration_json)
+                .with_context(|| format!("the recorded calibration of {name}"))?;
+            Ok((
+                Setup {
+                    name,
+                    calibration,
+                    start: e.start,
+                },
+                i as u8,
+            ))
+        })
+        .collect::<Result<_>>()?;
+    let names: Vec<String> = if args.estimators.is_empty() {
+        recorded.iter().map(|(s, _)| s.name.to_string()).collect()
+    } else {
+        args.estimators.clone()
+    };
+    // What an estimator the recording lacks is given: the recorded `ekf`'s calibration
+    // and start, or the nominal vehicle at the first recorded start.
+    let base = recorded
+        .iter()
+        .find(|(s, _)| s.name == "ekf")
+        .or(recorded.first())
+        .map(|(s, _)| (s.calibration.clone(), s.start));
+    let (base_calibration, base_start) =
+        base.unwrap_or_else(|| (Calibration::nominal(vehicle), Pose2::default()));
+    let mut setups = Vec::new();
+    let mut slots = Vec::new();
+    for name in &names {
+        let known = NAMES
+            .iter()
+            .find(|n| **n == name.as_str())
+            .with_context(|| format!("--estimator {name}: unknown; known: {}", NAMES.join(", ")))?;
+        let mut setup = match recorded.iter().find(|(s, _)| s.name == *known) {
+            Some((s, slot)) => {
+                slots.push(Some(*slot));
+                s.clone()
+            }
+            None if *known == "ekf-oracle" => {
+                bail!(
+                    "--estimator ekf-oracle: the recording has no oracle (its truth's calibration)"
+                )
+            }
+            None => {
+                slots.push(None);
+                Setup {
+                    name: known,
+                    calibration: base_calibration.clone(),
+                    start: base_start,
+                }
+            }
+        };
+        if let (Some(c), false) = (&replaced, setup.name == "ekf-oracle") {
+            setup.calibration = c.clone();
+        }
+        setups.push(setup);
+    }
+    Ok((setups, slots, replaced.is_none()))
+}
+
+/// Writes `DIR/truth.txt` and one `DIR/NAME.txt` per estimator.
+fn export_tum(dir: &Path, replayed: &Replayed) -> Result<Vec<String>> {
+    if replayed
+        .trajectories
+        .first()
+        .is_none_or(|(_, t)| t.is_empty())
+    {
+        bail!("--export-tum: the recording has no truth to sample the trajectories at");
+    }
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let mut written = Vec::new();
+    for (name, poses) in &replayed.trajectories {
+        let path = dir.join(format!("{name}.txt"));
+        odocab_log::tum::write_tum(&path, poses)?;
+        written.push(path.display().to_string());
+    }
+    Ok(written)
+}
+
+/// The report of `odocab replay`.
+#[derive(Serialize)]
+struct ReplayReport {
+    file: String,
+    source: String,
+    software: String,
+    frames: usize,
+    duration_s: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    damage: Option<String>,
+    reproduction: Option<Reproduction>,
+    estimator_errors: u64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    estimators: Option<EstimatorDocs>,
+    end_poses: Vec<EndPose>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    tum: Option<Vec<String>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    recording: Option<RecordingDoc>,
+}
+
+#[derive(Serialize)]
+struct EndPose {
+    estimator: &'static str,
+    x_m: f64,
+    y_m: f64,
+    theta_deg: f64,
+}
+
+impl ReplayReport {
+    fn new(
+        args: &Args,
+        source: &Recording,
+        replayed: &Replayed,
+        tum: Option<Vec<String>>,
+        recording: Option<RecordingDoc>,
+    ) -> ReplayReport {
+        let duration_s = match (source.frames.first(), source.frames.last()) {
+            (Some(a), Some(b)) => (b.time - a.time).as_secs_f64(),
+            _ => 0.0,
+        };
+        ReplayReport {
+            file: args.file.display().to_string(),
+            source: source.header.source.clone(),
+            software: source.header.software.clone(),
+            frames: source.frames.len(),
+            duration_s,
+            damage: source.damage.clone(),
+            reproduction: replayed.reproduction,
+            estimator_errors: replayed.estimator_errors,
+            estimators: replayed
+                .result
+                .as_ref()
+                .map(|r| EstimatorDocs::new(&summarize(std::slice::from_ref(r)))),
+            end_poses: replayed
+                .end_poses
+                .iter()
+                .map(|(estimator, p)| EndPose {
+                    estimator,
+                    x_m: p.x,
+                    y_m: p.y,
+                    theta_deg: p.theta.to_degrees(),
+                })
+                .collect(),
+            tum,
+            recording,
+        }
+    }
+}
+
+impl Report for ReplayReport {
+    fn write_table(&self, out: &mut dyn Write) -> io::Result<()> {
+        writeln!(
+            out,
+            "replay: {} ({} frames, {:.1} s), recorded by {}: {}",
+            self.file, self.frames, self.duration_s, self.software, self.source
+        )?;
+        if let Some(d) = &self.damage {
+            writeln!(
+                out,
+                "salvaged: the file is damaged at {d}; replayed what came before"
+            )?;
+        }
+        match &self.reproduction {
+            Some(r) if r.identical == r.compared => writeln!(
+                out,
+                "reproduced: all {} recorded estimates, bit for bit",
+                r.compared
+            )?,
+            Some(r) => writeln!(
+                out,
+                "NOT reproduced: {} of {} recorded estimates identical, largest difference {:e}",
+                r.identical, r.compared, r.max_abs_difference
+            )?,
+            None => writeln!(out, "reproduction: nothing to compare")?,
+        }
+        if self.estimator_errors > 0 {
+            writeln!(
+                out,
+                "{} frames refused by an estimator",
+                self.estimator_errors
+            )?;
+        }
+        match &self.estimators {
+            Some(e) => e.write_table(out)?,
+            None => {
+                writeln!(out, "no truth: end poses only")?;
+                for p in &self.end_poses {
+                    writeln!(
+                        out,
+                        "{:<12} x {:>10.3} m  y {:>10.3} m  θ {:>8.2}°",
+                        p.estimator, p.x_m, p.y_m, p.theta_deg
+                    )?;
+                }
+            }
+        }
+        for t in self.tum.iter().flatten() {
+            writeln!(out, "wrote {t}")?;
+        }
+        if let Some(r) = &self.recording {
+            writeln!(out, "{}", r.line())?;
+        }
+        Ok(())
+    }
+}

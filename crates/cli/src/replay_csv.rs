@@ -1,0 +1,232 @@
+//! A CSV run (docs/formats.md) as a recording to replay: its samples as the sensor
+//! frames the vehicle would have given (wrapping encoder counters, the steering, the
+//! gyro, the compass), its truth paired with the first frame at or after each sample.
+
+use anyhow::{bail, Context, Result};
+use odocab_eval::filter::Calibration;
+use odocab_log::recording::{EstimatorSetup, Recording, RecordingHeader, TruthEntry};
+use odocab_log::run_csv::Mapping;
+use odocab_model::run::{GyroSignal, RecordedRun, SteerSignal, WheelSignal, RUN_WHEELS};
+use odocab_model::{Pose2, SensorFrame, Time, Vehicle};
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// The estimators a CSV run is replayed with by default: no oracle (no simulator), no
+/// `model-ekf` (it predicts from the drive commands, which a CSV run does not have).
+const DEFAULT: &[&str] = &["odometry", "seed-ekf", "ekf"];
+
+/// Key of the recording's config saying the gyro column is a rate, not volts.
+pub const GYRO_IS_RATE: &str = "gyro_signal";
+/// Key saying the steering column is an encoder's counts.
+pub const STEER_IS_COUNTS: &str = "steer_signal";
+
+/// Key of the recording's config giving the tracked point (`DX,DY`, m) that a
+/// positions-only truth follows: the estimators' poses are moved there to compare.
+pub const TRACKER: &str = "tracker_m";
+
+/// Reads `path` (through `mapping`) for the vehicle of `config`; the truth is of the
+/// point `tracker` (body frame from R, m), else the mapping's `truth.point_m`, else R.
+pub fn load(
+    path: &Path,
+    mapping: Option<&Path>,
+    config: Option<&str>,
+    tracker: Option<[f64; 2]>,
+) -> Result<Recording> {
+    let vehicle = crate::vehicle_arg::load_vehicle(config)?;
+    let mapping = mapping.map(Mapping::from_file).transpose()?;
+    let run = crate::calibrate_odometry::read(path, mapping.as_ref(), &vehicle)?;
+    let frames = frames(&run, &vehicle).with_context(|| path.display().to_string())?;
+    let mut config = BTreeMap::new();
+    config.insert("command".to_string(), "csv".to_string());
+    if run.signals.gyro == Some(GyroSignal::RateRadS) {
+        config.insert(GYRO_IS_RATE.into(), "rate_rad_s".into());
+    }
+    if run.signals.steer == Some(SteerSignal::Counts) {
+        config.insert(STEER_IS_COUNTS.into(), "counts".into());
+    }
+    let point = tracker
+        .or_else(|| mapping.as_ref().and_then(Mapping::truth_point_m))
+        .unwrap_or([0.0, 0.0]);
+    if point != [0.0, 0.0] && !run.truth_has_heading {
+        config.insert(TRACKER.into(), format!("{},{}", point[0], point[1]));
+    }
+    let truth = match truth_of_r(&run, mapping.as_ref(), point) {
+        Ok(t) => pair(&t, &frames),
+        Err(why) => {
+            config.insert("truth".into(), why);
+            Vec::new()
+        }
+    };
+    // R at the first truth sample; without the truth's heading, facing +x (a guess,
+    // as on a real vehicle: the ATE after alignment forgives it).
+    let start = truth.first().map_or(Pose2::default(), |t| {
+        let theta = if t.pose.theta.is_finite() {
+            t.pose.theta
+        } else {
+            0.0
+        };
+        let at_point = config.contains_key(TRACKER);
+        let (dx, dy) = if at_point {
+            (point[0], point[1])
+        } else {
+            (0.0, 0.0)
+        };
+        let (s, c) = theta.sin_cos();
+        Pose2::new(
+            t.pose.x - (c * dx - s * dy),
+            t.pose.y - (s * dx + c * dy),
+            theta,
+        )
+    });
+    let calibration = serde_json::to_string(&Calibration::nominal(&vehicle))?;
+    Ok(Recording {
+        header: RecordingHeader {
+            software: "a CSV run".into(),
+            source: path.display().to_string(),
+            vehicle,
+            estimators: DEFAULT
+                .iter()
+                .map(|name| EstimatorSetup {
+                    name: name.to_string(),
+                    calibration_json: calibration.clone(),
+                    start,
+                })
+                .collect(),
+            config,
+        },
+        frames,
+        commands: Vec::new(),
+        estimates: Vec::new(),
+        end: None,
+        truth,
+        logs: Vec::new(),
+        last_stats: None,
+        damage: None,
+    })
+}
+
+/// The run's samples as frames.
+fn frames(run: &RecordedRun, vehicle: &Vehicle) -> Result<Vec<SensorFrame>> {
+    let encoder = vehicle.encoder();
+    let modulus = 1i128 << encoder.counter_bits;
+    for (id, signal) in run.signals.wheels() {
+        match signal {
+            WheelSignal::SpeedMS => bail!(
+                "wheel {}: a wheel speed, not encoder counts: the estimators integrate counts (replay a run with encoder columns)",
+                id.name()
+            ),
+            WheelSignal::Counts { counts_per_rev } if counts_per_rev != f64::from(encoder.counts_per_rev) => bail!(
+                "wheel {}: {counts_per_rev} counts per revolution, the vehicle's encoders have {} (give the vehicle with --config)",
+                id.name(),
+                encoder.counts_per_rev
+            ),
+            WheelSignal::Counts { .. } => {}
+        }
+    }
+    Ok(run
+        .samples
+        .iter()
+        .map(|s| {
+            let mut encoders = vehicle.per_wheel(|_| None);
+            for (i, id) in RUN_WHEELS.iter().enumerate() {
+                let c = s.wheels[i];
+                if c.is_finite() {
+                    // The continuous count back to the hardware's wrapping counter.
+                    let raw = (c as i128).rem_euclid(modulus) as u64;
+                    encoders.set(*id, Some(raw));
+                }
+            }
+            SensorFrame {
+                time: Time::from_nanos((s.time_s * 1e9).round() as i64),
+                encoders,
+                steer_rad: s.steer,
+                gyro_v: s.gyro,
+                compass_rad: s.compass_rad.is_finite().then_some(s.compass_rad),
+                battery_v: f64::NAN,
+            }
+        })
+        .collect())
+}
+
+/// The truth as poses of R on the log's clock (or of the tracked point, without a
+/// heading to place R), or why there is none to compare with.
+fn truth_of_r(
+    run: &RecordedRun,
+    mapping: Option<&Mapping>,
+    point: [f64; 2],
+) -> Result<Vec<(f64, Pose2)>, String> {
+    if run.truth.is_empty() {
+        return Err("none in the run".into());
+    }
+    if mapping.is_some_and(|m| !m.truth_on_log_clock()) {
+        return Err(
+            "on its own clock: its offset is unknown here (odocab calibrate odometry fits it)"
+                .into(),
+        );
+    }
+    let at_r = point == [0.0, 0.0] || !run.truth_has_heading;
+    Ok(run
+        .truth
+        .iter()
+        .map(|t| {
+            let (s, c) = t.theta_rad.sin_cos();
+            let (dx, dy) = if at_r {
+                (0.0, 0.0)
+            } else {
+                (c * point[0] - s * point[1], s * point[0] + c * point[1])
+            };
+            (t.time_s, Pose2::new(t.x_m - dx, t.y_m - dy, t.theta_rad))
+        })
+        .collect())
+}
+
+/// Each truth sample at the first frame at or after it (one per frame), with the
+/// path's length so far.
+fn pair(truth: &[(f64, Pose2)], frames: &[SensorFrame]) -> Vec<TruthEntry> {
+    let mut out: Vec<TruthEntry> = Vec::with_capacity(truth.len());
+    let mut path = 0.0;
+    let mut previous: Option<Pose2> = None;
+    for &(t_s, pose) in truth {
+        if let Some(p) = previous {
+            path += (pose.x - p.x).hypot(pose.y - p.y);
+        }
+        previous = Some(pose);
+        let t = Time::from_nanos((t_s * 1e9).round() as i64);
+        let k = frames.partition_point(|f| f.time < t);
+        let Some(frame) = frames.get(k) else { break };
+        if out.last().is_some_and(|e| e.time == frame.time) {
+            continue;
+        }
+        out.push(TruthEntry {
+            time: frame.time,
+            truth_time: t,
+            pose,
+            path_length_m: path,
+        });
+    }
+    out
+}
+
+/// Adapts the setups to the run's signals: a gyro column in rad/s is read through the
+/// identity characteristic; a steering encoder needs a calibration that gives its gain.
+pub fn adapt(
+    config: &BTreeMap<String, String>,
+    setups: &mut [odocab_eval::registry::Setup],
+) -> Result<()> {
+    for s in setups.iter_mut() {
+        if config.contains_key(GYRO_IS_RATE) {
+            s.calibration.gyro = odocab_model::GyroCalibration {
+                zero_rate_v: 0.0,
+                scale_v_per_rad_s: 1.0,
+                linear_range_rad_s: 1e3,
+                shape: None,
+            };
+        }
+        if config.contains_key(STEER_IS_COUNTS)
+            && s.calibration.steer == odocab_eval::filter::SteerCalibration::IDENTITY
+        {
+            bail!("the steering is an encoder's counts: give --calibration with [odometry] steer_gain and steer_offset_rad (odocab calibrate odometry finds them)");
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,325 @@
+//! Reading a recording back: the MCAP framing walked record by record (so a damaged
+//! file is named at the byte where the damage starts), each chunk decompressed and its
+//! CRC checked by the `mcap` crate, our messages decoded, Foxglove's views skipped
+//! (they are derived from the rest).
+
+use super::messages::{self, topics};
+use super::{
+    CommandEntry, EstimateEntry, EstimatorSetup, LogLevel, Recording, RecordingHeader, StatsEntry,
+    TruthEntry, FORMAT_VERSION,
+};
+use crate::error::{LogError, Result};
+use mcap::records::Record;
+use odocab_model::{Pose2, SensorFrame, Time, Vehicle};
+use std::collections::{BTreeMap, HashMap};
+use std::path::Path;
+
+/// What to do with a damaged file.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ReadMode {
+    /// Refuse it, naming the byte where the damage starts.
+    Strict,
+    /// Keep what comes before the damage (whole chunks only) and say where it was.
+    Salvage,
+}
+
+/// Reads the recording at `path`.
+pub fn read_recording(path: &Path, mode: ReadMode) -> Result<Recording> {
+    let bytes = std::fs::read(path).map_err(|source| LogError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let fail = |offset: usize, message: String| LogError::Recording {
+        path: path.to_path_buf(),
+        offset: offset as u64,
+        message,
+    };
+    if bytes.is_empty() {
+        return Err(fail(0, "empty file: not an MCAP recording".into()));
+    }
+    if bytes.len() < mcap::MAGIC.len() || bytes[..mcap::MAGIC.len()] != mcap::MAGIC[..] {
+        return Err(fail(0, "not an MCAP file (no MCAP magic)".into()));
+    }
+    let mut state = State::default();
+    let mut offset = mcap::MAGIC.len();
+    let damage = loop {
+        match state.record(&bytes, offset) {
+            Ok(Step::Next(n)) => offset = n,
+            Ok(Step::End) => break None,
+            Err(message) => break Some((offset, message)),
+        }
+    };
+    if let Some((at, message)) = damage {
+        match mode {
+            ReadMode::Strict => {
+                let kept = state.frames.len();
+                return Err(fail(
+                    at,
+                    format!(
+                        "{message} (of {} bytes); --salvage replays the {kept} frames before it",
+                        bytes.len()
+                    ),
+                ));
+            }
+            ReadMode::Salvage => state.damage = Some(format!("byte {at}: {message}")),
+        }
+    }
+    state.finish().map_err(|m| fail(0, m))
+}
+
+enum Step {
+    Next(usize),
+    End,
+}
+
+#[derive(Default)]
+struct State {
+    metadata: BTreeMap<String, BTreeMap<String, String>>,
+    vehicle: Option<Vehicle>,
+    /// Channel id → topic.
+    channels: HashMap<u16, String>,
+    frames: Vec<SensorFrame>,
+    commands: Vec<CommandEntry>,
+    estimates: Vec<EstimateEntry>,
+    truth: Vec<TruthEntry>,
+    end: Option<TruthEntry>,
+    logs: Vec<(Time, LogLevel, String, String)>,
+    last_stats: Option<StatsEntry>,
+    damage: Option<String>,
+}
+
+/// What one chunk holds, committed only when all of it reads.
+#[derive(Default)]
+struct Pending {
+    channels: Vec<(u16, String)>,
+    messages: Vec<(u16, Vec<u8>)>,
+}
+
+impl State {
+    fn record(&mut self, bytes: &[u8], offset: usize) -> std::result::Result<Step, String> {
+        let rest = &bytes[offset..];
+        if rest.is_empty() {
+            return Err(
+                "truncated: the file ends without its footer (the recording was not closed)".into(),
+            );
+        }
+        if rest.len() < 9 {
+            return Err("truncated inside a record's header".into());
+        }
+        let op = rest[0];
+        let mut len8 = [0u8; 8];
+        len8.copy_from_slice(&rest[1..9]);
+        let len = u64::from_le_bytes(len8);
+        if len > (rest.len() - 9) as u64 {
+            return Err(format!(
+                "truncated inside a record (opcode {op:#04x}, {len} bytes announced, {} left)",
+                rest.len() - 9
+            ));
+        }
+        let body = &rest[9..9 + len as usize];
+        let next = offset + 9 + len as usize;
+        let record = mcap::read::parse_record(op, body).map_err(|e| format!("bad record: {e}"))?;
+        let mut pending = Pending::default();
+        match record {
+            // The data ends here; the summary and footer after it must be whole.
+            Record::Footer(_) | Record::DataEnd(_) => {
+                return match mcap::read::footer(bytes) {
+                    Ok(_) => Ok(Step::End),
+                    Err(_) => Err(format!(
+                        "truncated after the data, at byte {next}: the summary and footer are missing"
+                    )),
+                };
+            }
+            Record::Metadata(m) => {
+                self.metadata.insert(m.name, m.metadata);
+                self.on_metadata()?;
+            }
+            Record::Channel(c) => pending.channels.push((c.id, c.topic)),
+            Record::Message { header, data } => pending
+                .messages
+                .push((header.channel_id, data.into_owned())),
+            Record::Chunk { header, data } => {
+                let reader = mcap::read::ChunkReader::new(header, &data)
+                    .map_err(|e| format!("bad chunk: {e}"))?;
+                for r in reader {
+                    match r.map_err(|e| format!("bad chunk: {e}"))? {
+                        Record::Channel(c) => pending.channels.push((c.id, c.topic)),
+                        Record::Message { header, data } => pending
+                            .messages
+                            .push((header.channel_id, data.into_owned())),
+                        _ => {}
+                    }
+                }
+            }
+            _ => {}
+        }
+        self.commit(pending)?;
+        Ok(Step::Next(next))
+    }
+
+    /// Once the header's records are all there, the vehicle and the estimators' slots.
+    fn on_metadata(&mut self) -> std::result::Result<(), String> {
+        if self.vehicle.is_some() {
+            return Ok(());
+        }
+        let Some(v) = self.metadata.get("vehicle").and_then(|m| m.get("json")) else {
+            return Ok(());
+        };
+        let vehicle: Vehicle =
+            serde_json::from_str(v).map_err(|e| format!("the recorded vehicle: {e}"))?;
+        self.vehicle = Some(vehicle);
+        Ok(())
+    }
+
+    fn commit(&mut self, pending: Pending) -> std::result::Result<(), String> {
+        let mut staged = Staged::default();
+        let mut channels = self.channels.clone();
+        for (id, topic) in pending.channels {
+            channels.insert(id, topic);
+        }
+        for (channel, data) in &pending.messages {
+            let Some(topic) = channels.get(channel) else {
+                return Err(format!("a message on channel {channel}, never declared"));
+            };
+            self.decode(topic, data, &mut staged)
+                .map_err(|e| format!("{topic}: {e}"))?;
+        }
+        self.channels = channels;
+        let last = self.frames.last().map(|f| f.time);
+        if let (Some(last), Some(first)) = (last, staged.frames.first()) {
+            if first.time < last {
+                return Err("a frame goes back in time".into());
+            }
+        }
+        if staged.frames.windows(2).any(|w| w[1].time < w[0].time) {
+            return Err("a frame goes back in time".into());
+        }
+        self.frames.append(&mut staged.frames);
+        self.commands.append(&mut staged.commands);
+        self.estimates.append(&mut staged.estimates);
+        self.truth.append(&mut staged.truth);
+        self.logs.append(&mut staged.logs);
+        if staged.stats.is_some() {
+            self.last_stats = staged.stats;
+        }
+        if staged.end.is_some() {
+            self.end = staged.end;
+        }
+        Ok(())
+    }
+
+    fn decode(
+        &mut self,
+        topic: &str,
+        data: &[u8],
+        out: &mut Staged,
+    ) -> std::result::Result<(), String> {
+        let vehicle = || {
+            self.vehicle
+                .as_ref()
+                .ok_or_else(|| "a message before the recording's header".to_string())
+        };
+        match topic {
+            topics::TICKS => {
+                messages::read_ticks(data, vehicle()?, &mut out.frames, &mut out.commands)?
+            }
+            topics::ESTIMATES => messages::read_estimates(data, &mut out.estimates)?,
+            topics::TRUTH => out.truth.push(messages::read_truth(data)?),
+            topics::END => out.end = Some(messages::read_truth(data)?),
+            topics::STATS => out.stats = Some(messages::read_stats(data)?),
+            topics::LOG => {
+                use prost_free::decode_log;
+                if let Some(l) = decode_log(data) {
+                    out.logs.push(l);
+                }
+            }
+            _ => {}
+        }
+        Ok(())
+    }
+
+    fn finish(self) -> std::result::Result<Recording, String> {
+        let odocab = self
+            .metadata
+            .get("odocab")
+            .ok_or("not an odocab recording (no odocab metadata)")?;
+        let version = odocab.get("format_version").map_or("", String::as_str);
+        if version != FORMAT_VERSION {
+            return Err(format!(
+                "recording format {version:?}, this odocab reads {FORMAT_VERSION:?}"
+            ));
+        }
+        let vehicle = self.vehicle.clone().ok_or("no recorded vehicle")?;
+        let count: usize = odocab
+            .get("estimators")
+            .and_then(|n| n.parse().ok())
+            .ok_or("no estimator count in the odocab metadata")?;
+        let mut estimators = Vec::with_capacity(count);
+        for i in 0..count {
+            let m = self
+                .metadata
+                .get(&format!("estimator.{i}"))
+                .ok_or_else(|| format!("no metadata for estimator {i}"))?;
+            let get = |k: &str| {
+                m.get(k)
+                    .cloned()
+                    .ok_or_else(|| format!("estimator {i}: no {k}"))
+            };
+            let start: [f64; 3] = serde_json::from_str(&get("start")?)
+                .map_err(|e| format!("estimator {i}: start: {e}"))?;
+            estimators.push(EstimatorSetup {
+                name: get("name")?,
+                calibration_json: get("calibration")?,
+                start: Pose2::new(start[0], start[1], start[2]),
+            });
+        }
+        Ok(Recording {
+            header: RecordingHeader {
+                software: odocab.get("software").cloned().unwrap_or_default(),
+                source: odocab.get("source").cloned().unwrap_or_default(),
+                vehicle,
+                estimators,
+                config: self.metadata.get("config").cloned().unwrap_or_default(),
+            },
+            frames: self.frames,
+            commands: self.commands,
+            estimates: self.estimates,
+            truth: self.truth,
+            end: self.end,
+            logs: self.logs,
+            last_stats: self.last_stats,
+            damage: self.damage,
+        })
+    }
+}
+
+#[derive(Default)]
+struct Staged {
+    frames: Vec<SensorFrame>,
+    commands: Vec<CommandEntry>,
+    estimates: Vec<EstimateEntry>,
+    truth: Vec<TruthEntry>,
+    end: Option<TruthEntry>,
+    logs: Vec<(Time, LogLevel, String, String)>,
+    stats: Option<StatsEntry>,
+}
+
+/// The Foxglove `Log` messages, decoded with the schema's own types.
+mod prost_free {
+    use super::{LogLevel, Time};
+    use foxglove::Decode;
+
+    pub fn decode_log(data: &[u8]) -> Option<(Time, LogLevel, String, String)> {
+        let log = foxglove::schemas::Log::decode(data).ok()?;
+        let t = log.timestamp.map_or(0, |t| {
+            i64::from(t.sec()) * 1_000_000_000 + i64::from(t.nsec())
+        });
+        let level = match log.level {
+            2 => LogLevel::Info,
+            3 => LogLevel::Warning,
+            4 => LogLevel::Error,
+            _ => LogLevel::Fatal,
+        };
+        Some((Time::from_nanos(t), level, log.name, log.message))
+    }
+}

@@ -1,0 +1,180 @@
+//! The runtime's tap for `--record`: every tick's frame and commands, the truth and the
+//! estimates at the evaluation's rate, the runtime's counts and its notices, handed to
+//! a recorder's queue (`odocab_log::recording`) without blocking or allocating.
+
+use odocab_filter::Estimator;
+use odocab_log::recording::{
+    CommandEntry, Entry, EstimateEntry, LogEntry, LogLevel, RecordSender, ShortText, StatsEntry,
+    TruthEntry,
+};
+use odocab_model::{Pose2, Time};
+use odocab_runtime::link::Notice;
+use odocab_runtime::{Level, SimBackend, Tap, TickRecord};
+
+/// Ticks between two estimates (and truths) recorded: 10 Hz at 500 Hz, the rate the
+/// evaluation samples trajectories at, so a replay's metrics are the live run's.
+pub const ESTIMATE_EVERY: u64 = 50;
+/// Ticks between two statistics records (1 Hz).
+const STATS_EVERY: u64 = 500;
+
+/// The tap of a runtime on the simulator.
+pub struct RecordTap {
+    sender: RecordSender,
+}
+
+impl RecordTap {
+    /// A tap pushing to `sender`.
+    pub fn new(sender: RecordSender) -> RecordTap {
+        RecordTap { sender }
+    }
+}
+
+/// The row-major array of a 3×3 covariance.
+pub fn row_major(m: &impl std::ops::Index<(usize, usize), Output = f64>) -> [f64; 9] {
+    let mut out = [0.0; 9];
+    for r in 0..3 {
+        for c in 0..3 {
+            out[3 * r + c] = m[(r, c)];
+        }
+    }
+    out
+}
+
+/// Pushes the truth and every estimate at `time`.
+pub fn push_estimates(
+    sender: &RecordSender,
+    time: Time,
+    truth: Option<(Time, Pose2, f64)>,
+    estimators: &[Box<dyn Estimator>],
+) {
+    if let Some((truth_time, pose, path_length_m)) = truth {
+        sender.push(Entry::Truth(TruthEntry {
+            time,
+            truth_time,
+            pose,
+            path_length_m,
+        }));
+    }
+    for (slot, e) in estimators.iter().enumerate() {
+        let est = e.estimate();
+        sender.push(Entry::Estimate(EstimateEntry {
+            time,
+            slot: slot as u8,
+            pose: est.pose,
+            covariance: est.covariance.as_ref().map(row_major),
+        }));
+    }
+}
+
+impl Tap<SimBackend> for RecordTap {
+    fn tick(&mut self, r: &TickRecord<'_>, backend: &SimBackend) {
+        let time = r.frame.time;
+        self.sender.push(Entry::Tick(
+            *r.frame,
+            CommandEntry {
+                time,
+                given: r.given,
+                actuators: *r.actuators,
+            },
+        ));
+        if r.tick.index % ESTIMATE_EVERY == 0 {
+            let truth = backend.simulator().truth();
+            push_estimates(
+                &self.sender,
+                time,
+                Some((truth.time, truth.pose, truth.path_length_m)),
+                r.estimators,
+            );
+        }
+        if r.tick.index % STATS_EVERY == 0 {
+            self.sender.push(Entry::Stats(StatsEntry {
+                time,
+                cycles: r.stats.cycles,
+                deadline_misses: r.stats.ticks_by_event
+                    [odocab_runtime::Event::DeadlineMiss as usize]
+                    + r.stats.ticks_by_event[odocab_runtime::Event::DeadlinesMissed as usize],
+                exceptions: r.stats.exceptions,
+                estimator_errors: r.stats.estimator_errors,
+                jitter_us: r.jitter_us,
+                max_jitter_us: r.max_jitter_us,
+                dropped: self.sender.dropped(),
+            }));
+        }
+    }
+
+    fn notice(&mut self, notice: &Notice) {
+        self.sender.push(Entry::Log(log_entry(notice)));
+    }
+
+    fn end(&mut self, backend: &SimBackend) {
+        let sim = backend.simulator();
+        let truth = sim.truth();
+        self.sender.push(Entry::End(TruthEntry {
+            time: sim.frame().time,
+            truth_time: truth.time,
+            pose: truth.pose,
+            path_length_m: truth.path_length_m,
+        }));
+    }
+}
+
+/// A notice as a log line.
+pub fn log_entry(notice: &Notice) -> LogEntry {
+    let secs = |t_s: f64| Time::ZERO + odocab_model::Duration::from_secs_f64(t_s);
+    let line = |t_s, level, name: &str, message: std::fmt::Arguments<'_>| LogEntry {
+        time: secs(t_s),
+        level,
+        name: ShortText::from(name),
+        message: ShortText::format(message),
+    };
+    match *notice {
+        Notice::Exception { t_s, event, level } => line(
+            t_s,
+            match level {
+                Level::Handled => LogLevel::Warning,
+                Level::EndsTask => LogLevel::Error,
+                Level::Fatal => LogLevel::Fatal,
+            },
+            "runtime",
+            format_args!("exception {} (type {})", event.name(), level.number()),
+        ),
+        Notice::ProcedureStarted { t_s, name } => line(
+            t_s,
+            LogLevel::Info,
+            name,
+            format_args!("procedure {name} started"),
+        ),
+        Notice::Step {
+            t_s,
+            name,
+            step,
+            cause,
+        } => {
+            let cause = cause.map_or("", |c| c.name());
+            match step {
+                Some(i) => line(t_s, LogLevel::Info, name, format_args!("step {i} {cause}")),
+                None => line(
+                    t_s,
+                    LogLevel::Info,
+                    name,
+                    format_args!("controlled stop {cause}"),
+                ),
+            }
+        }
+        Notice::ProcedureEnded { t_s, name, outcome } => line(
+            t_s,
+            LogLevel::Info,
+            name,
+            format_args!("procedure {name} ended: {outcome:?}"),
+        ),
+        Notice::Refused { t_s, reason } => line(
+            t_s,
+            LogLevel::Warning,
+            "runtime",
+            format_args!("refused: {reason}"),
+        ),
+        Notice::EstopReset { t_s } => {
+            line(t_s, LogLevel::Info, "runtime", format_args!("e-stop reset"))
+        }
+    }
+}
