@@ -62,6 +62,13 @@ export function describeEvent(event) {
           "applied_speed",
         )} m/s, ${num("applied_steer")} rad`,
       };
+    case "commands_too_slow":
+      return {
+        level: "warn",
+        text: `${field("source")} teleop at ${num("rate_hz")} Hz, slower than the ${field(
+          "timeout_ms",
+        )} ms command timeout: the vehicle brakes between commands (raise the Teleop panel's publish rate)`,
+      };
     default:
       return {
         level: "info",

@@ -224,6 +224,14 @@ describe("the live Foxglove bridge", { skip: STUB ? "the stub server has no Foxg
 
   test("Twists at 1 Hz get the too-slow warning", async () => {
     const since = Date.now();
+    const dash = new WebSocket(new URL("ws", server.url.replace(/^http/, "ws")).href);
+    /** @type {any[]} */
+    const events = [];
+    dash.on("message", (m) => {
+      const msg = JSON.parse(String(m));
+      if (msg.type === "event") events.push(msg);
+    });
+    await new Promise((r) => dash.once("open", r));
     const twist = client.advertise({ topic: "/cmd_vel", encoding: "json", schemaName: "geometry_msgs/Twist" });
     const stop = publishEvery(twist, 1000, { x: 0.5, z: 0 });
     try {
@@ -234,8 +242,16 @@ describe("the live Foxglove bridge", { skip: STUB ? "the stub server has no Foxg
       assert.match(w.message, /1\.0 Hz/);
       assert.match(w.message, /10 Hz or more/);
       assert.equal(w.name, "foxglove-bridge");
+      // The dashboard's viewers get it as an event.
+      const e = await until(() => events.find((m) => m.kind === "commands_too_slow"), {
+        what: "the commands_too_slow event",
+      });
+      assert.equal(e.source, "foxglove");
+      assert.ok(Math.abs(e.rate_hz - 1) < 0.2, `rate ${e.rate_hz}`);
+      assert.equal(e.timeout_ms, 250);
     } finally {
       stop();
+      dash.close();
     }
     // A malformed Twist: an error in the log, and the bridge goes on.
     const bad = Date.now();

@@ -72,6 +72,13 @@ pub fn attach(
     let Some(path) = &args.record else {
         return Ok(None);
     };
+    let hz = args.record_estimates_hz;
+    let every = [10, 25, 50, 100, 250, 500]
+        .contains(&hz)
+        .then_some(u64::from(500 / hz.max(1)))
+        .with_context(|| {
+            format!("--record-estimates-hz {hz}: expected 10, 25, 50, 100, 250 or 500")
+        })?;
     let header = header(vehicle, setups, sim_config(args)?)?;
     let (sender, handle) = start(path, &header)?;
     let sender = if args.lockstep {
@@ -79,7 +86,8 @@ pub fn attach(
     } else {
         sender
     };
-    runtime.set_tap(Box::new(RecordTap::new(sender)));
+    let tap = RecordTap::with_estimates_every(sender, every).context("the estimates' rate")?;
+    runtime.set_tap(Box::new(tap));
     Ok(Some(handle))
 }
 

@@ -76,6 +76,44 @@ fn a_sim_recording_replays_to_the_live_estimates_and_table() {
 }
 
 #[test]
+fn every_estimate_can_be_recorded_and_is_reproduced() {
+    let dir = temp_dir("every");
+    let file = path(&dir, "run.mcap");
+    let live = json(&[
+        "sim",
+        "--headless",
+        "--lockstep",
+        "--procedure",
+        "straight50",
+        "--record",
+        &file,
+        "--record-estimates-hz",
+        "500",
+        "--calibration",
+        "nominal",
+        "--json",
+    ]);
+    let replay = json(&["replay", &file, "--json"]);
+    let cycles = live["cycles"].as_u64().expect("cycles");
+    // Every estimator after every tick.
+    assert_eq!(reproduced(&replay), 5 * cycles);
+    assert_eq!(replay["estimators"], live["estimators"]);
+    fails_with_one_line(
+        &[
+            "sim",
+            "--headless",
+            "--lockstep",
+            "--record",
+            &file,
+            "--record-estimates-hz",
+            "30",
+        ],
+        "expected 10, 25",
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
 fn a_scenario_run_recorded_replays_to_its_row() {
     let dir = temp_dir("scenario");
     let rec = path(&dir, "runs");

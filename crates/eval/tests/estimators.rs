@@ -1,7 +1,8 @@
 //! Issue 4's targets on a few runs with fixed seeds (so the figures are exact and never
 //! flake; the bounds leave room around the 50-run medians of docs/estimation.md):
 //! `ekf` far better than odometry on circles50 and no worse on straight50, `seed-ekf`
-//! the seed's odometry again, `ekf` consistent and no worse than odometry on every
+//! reproducing the seed's finding (the gyro in its rate state, its pose the odometry's),
+//! `ekf` consistent and no worse than odometry on every
 //! scenario, the oracle in the table.
 
 use odocab_eval::filter::Calibration;
@@ -71,17 +72,54 @@ fn circles50_ekf_beats_odometry_fivefold_in_position_and_tenfold_in_heading() {
     );
 }
 
+/// The seed's finding (digest §7): its filter's rate state follows the gyro, and its
+/// pose stays the odometry's, since nothing couples θ̇ to θ. Both halves checked on the
+/// simulated circles50 with the lab's calibration: the poses equal to the bit at every
+/// frame, the rate state within a few tenths of °/s of the true yaw rate (the
+/// odometry's own yaw rate, from the slipping rear wheels, is worse).
 #[test]
-fn seed_ekf_is_the_seed_odometry_on_both_seed_runs() {
-    for name in ["straight50", "circles50"] {
-        let s = summary(name, 3);
-        let (odo, seed) = (get(&s, "odometry"), get(&s, "seed-ekf"));
-        let ratio = seed.position_m.median / odo.position_m.median;
-        assert!((0.8..=1.2).contains(&ratio), "{name}: {ratio}");
-        let ratio = seed.heading_deg.median / odo.heading_deg.median;
-        assert!((0.8..=1.2).contains(&ratio), "{name}: {ratio}");
-        assert!(odo.nees.is_none() && seed.nees.is_some());
+fn seed_ekf_rate_follows_the_gyro_while_its_pose_stays_the_odometrys() {
+    use odocab_eval::filter::{Estimator, OdometryEstimator, SeedEkf};
+    use odocab_eval::sim::Simulator;
+    let vehicle = Vehicle::cycab();
+    let settings = SimSettings::default();
+    let script = scenario("circles50")
+        .and_then(|s| s.script(&vehicle))
+        .expect("script");
+    let mut sim = Simulator::new(&vehicle, &settings, WheelLaw::Separate, 3).expect("sim");
+    let start = sim.truth().pose;
+    let mut odo = OdometryEstimator::calibrated(calibration(), start).expect("odometry");
+    let mut seed = SeedEkf::new(calibration(), start).expect("seed-ekf");
+    let mut command = odocab_model::DriveCommand::default();
+    let (mut sq, mut n, mut turning) = (0.0, 0usize, 0usize);
+    let frames = (script.duration_s() / sim.period().as_secs_f64()) as usize;
+    for _ in 0..frames {
+        let frame = *sim.step(&command);
+        odo.update(&frame, &command).expect("odometry");
+        seed.update(&frame, &command).expect("seed-ekf");
+        assert_eq!(
+            odo.estimate().pose,
+            seed.estimate().pose,
+            "at {:?}",
+            frame.time
+        );
+        let omega = sim.truth().twist.omega;
+        if omega.abs() > 0.05 {
+            let e = seed.belief().x()[3] - omega;
+            sq += e * e;
+            n += 1;
+            turning += 1;
+        }
+        command = script.command_at(sim.frame().time);
     }
+    assert!(turning > frames / 2, "circles50 turns most of the time");
+    let rms_deg_s = (sq / n as f64).sqrt().to_degrees();
+    // A rate state left alone (no gyro update) would stay near 0, ~19 °/s off here.
+    assert!(
+        rms_deg_s < 0.5,
+        "rate state {rms_deg_s} °/s from the true yaw rate"
+    );
+    assert!(odo.estimate().covariance.is_none() && seed.estimate().covariance.is_some());
 }
 
 #[test]

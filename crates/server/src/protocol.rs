@@ -374,6 +374,18 @@ pub enum EventMessage {
         /// φ applied, rad.
         applied_steer: f64,
     },
+    /// Teleop commands arrive more slowly than the command timeout, so the vehicle
+    /// brakes between them (Foxglove's Teleop panel at its default 1 Hz).
+    CommandsTooSlow {
+        /// Runtime time, s.
+        t_s: f64,
+        /// Who sends them (`foxglove`).
+        source: &'static str,
+        /// The rate they arrive at, Hz.
+        rate_hz: f64,
+        /// The command timeout, ms.
+        timeout_ms: u64,
+    },
 }
 
 impl EventMessage {

@@ -20,12 +20,25 @@ const STATS_EVERY: u64 = 500;
 /// The tap of a runtime on the simulator.
 pub struct RecordTap {
     sender: RecordSender,
+    estimates_every: u64,
 }
 
 impl RecordTap {
-    /// A tap pushing to `sender`.
+    /// A tap pushing to `sender`, the estimates at the truth's 10 Hz.
     pub fn new(sender: RecordSender) -> RecordTap {
-        RecordTap { sender }
+        RecordTap {
+            sender,
+            estimates_every: ESTIMATE_EVERY,
+        }
+    }
+
+    /// A tap that records the estimates every `ticks` ticks (1: every estimate), the
+    /// truth still every [`ESTIMATE_EVERY`]; `None` unless `ticks` divides it.
+    pub fn with_estimates_every(sender: RecordSender, ticks: u64) -> Option<RecordTap> {
+        (ticks > 0 && ESTIMATE_EVERY % ticks == 0).then_some(RecordTap {
+            sender,
+            estimates_every: ticks,
+        })
     }
 }
 
@@ -77,14 +90,12 @@ impl Tap<SimBackend> for RecordTap {
                 actuators: *r.actuators,
             },
         ));
-        if r.tick.index % ESTIMATE_EVERY == 0 {
-            let truth = backend.simulator().truth();
-            push_estimates(
-                &self.sender,
-                time,
-                Some((truth.time, truth.pose, truth.path_length_m)),
-                r.estimators,
-            );
+        if r.tick.index % self.estimates_every == 0 {
+            let truth = (r.tick.index % ESTIMATE_EVERY == 0).then(|| {
+                let t = backend.simulator().truth();
+                (t.time, t.pose, t.path_length_m)
+            });
+            push_estimates(&self.sender, time, truth, r.estimators);
         }
         if r.tick.index % STATS_EVERY == 0 {
             self.sender.push(Entry::Stats(StatsEntry {

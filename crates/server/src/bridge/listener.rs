@@ -8,6 +8,7 @@
 use super::teleop::{drive_of_twist, SlowRate, Twist};
 use super::topics::Topics;
 use crate::hub::{DriveOutcome, Shared};
+use crate::protocol::EventMessage;
 use crate::protocol::ReleaseReason;
 use crate::ratelimit::TokenBucket;
 use crate::session::check_drive;
@@ -235,6 +236,13 @@ impl Teleop {
         }
         if let Some(hz) = s.slow.arrival(now) {
             self.log(LogLevel::Warning, &s.slow.warning(hz));
+            // The dashboard's viewers see why the vehicle stutters, too.
+            self.shared.publish(EventMessage::CommandsTooSlow {
+                t_s: self.shared.t_s(),
+                source: "foxglove",
+                rate_hz: hz,
+                timeout_ms: self.shared.hello.command_timeout_ms,
+            });
         }
     }
 }
