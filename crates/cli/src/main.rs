@@ -8,6 +8,7 @@ mod calibrate;
 mod calibrate_odometry;
 mod dashboard;
 mod kinematics;
+mod mismatch;
 mod procedure;
 mod progress;
 mod record;

@@ -5,7 +5,8 @@ use crate::vehicle_arg::{CalibrationMethod, SimulatedVehicle};
 use anyhow::{bail, Context, Result};
 use odocab_eval::calib::file::GyroSection;
 use odocab_eval::calibration_drive::LabCalibration;
-use odocab_eval::sim::{scenario, Scenario, SCENARIOS};
+use odocab_eval::filter::Calibration;
+use odocab_eval::sim::{scenario, Scenario, SimSettings, SCENARIOS};
 use odocab_eval::{summarize, CalibrationDrive, Experiment, RunResult, Summary};
 use odocab_model::Vehicle;
 use serde::Serialize;
@@ -31,12 +32,17 @@ pub struct Args {
     /// Record every run to DIR/SCENARIO-SEED.mcap (for `odocab replay` and Foxglove).
     #[arg(long, value_name = "DIR")]
     record: Option<std::path::PathBuf>,
+    /// Run on every simulated vehicle of a mismatch grid: `default`
+    /// (config/mismatch.toml) or a grid file (docs/estimation.md, "Under mismatch").
+    /// The lab calibrates the configured vehicle; the runs drive each cell's.
+    #[arg(long, value_name = "FILE|default")]
+    mismatch: Option<String>,
 }
 
 /// What the estimators were told, as the report gives it.
 #[derive(Serialize)]
 #[serde(tag = "method", rename_all = "snake_case")]
-enum CalibrationSummary {
+pub(crate) enum CalibrationSummary {
     /// The configured vehicle and the gyro's datasheet.
     Nominal,
     /// A calibration file.
@@ -88,7 +94,7 @@ impl CalibrationSummary {
         }
     }
 
-    fn line(&self) -> String {
+    pub(crate) fn line(&self) -> String {
         match self {
             CalibrationSummary::Nominal => {
                 "calibration: nominal vehicle and gyro datasheet (uncalibrated, as the seed)".into()
@@ -164,7 +170,7 @@ impl From<odocab_eval::EndError> for EndErrorDoc {
 /// A median and a 95th percentile.
 #[derive(Clone, Copy, Serialize)]
 pub struct SpreadDoc {
-    median: f64,
+    pub(crate) median: f64,
     p95: f64,
 }
 
@@ -180,22 +186,22 @@ impl From<odocab_eval::stats::Spread> for SpreadDoc {
 /// A mean NEES against its 95 % bounds.
 #[derive(Clone, Copy, Serialize)]
 pub struct NeesDoc {
-    mean: f64,
-    lower: f64,
-    upper: f64,
+    pub(crate) mean: f64,
+    pub(crate) lower: f64,
+    pub(crate) upper: f64,
 }
 
 /// One estimator over the runs (also `odocab sim --headless`'s).
 #[derive(Serialize)]
 pub struct EstimatorDoc {
     end_error: EndErrorDoc,
-    end_position_error_m: SpreadDoc,
-    end_heading_error_deg: SpreadDoc,
-    ate_m: SpreadDoc,
+    pub(crate) end_position_error_m: SpreadDoc,
+    pub(crate) end_heading_error_deg: SpreadDoc,
+    pub(crate) ate_m: SpreadDoc,
     ate_aligned_m: SpreadDoc,
     rpe_pct: SpreadDoc,
     rpe_deg: SpreadDoc,
-    nees: Option<NeesDoc>,
+    pub(crate) nees: Option<NeesDoc>,
 }
 
 /// Each estimator's summary, in table order, serialized as a map keyed by name.
@@ -290,15 +296,15 @@ struct RunDoc {
 
 /// One scenario's runs.
 #[derive(Serialize)]
-struct ScenarioDoc {
-    scenario: &'static str,
+pub(crate) struct ScenarioDoc {
+    pub(crate) scenario: &'static str,
     description: &'static str,
     vehicle: String,
     runs: usize,
     first_seed: u64,
     distance_m: f64,
     wheel_law: &'static str,
-    estimators: EstimatorDocs,
+    pub(crate) estimators: EstimatorDocs,
     per_run: Vec<RunDoc>,
 }
 
@@ -329,7 +335,7 @@ impl ScenarioDoc {
         }
     }
 
-    fn write_table(&self, out: &mut dyn Write) -> io::Result<()> {
+    pub(crate) fn write_table(&self, out: &mut dyn Write) -> io::Result<()> {
         writeln!(
             out,
             "scenario {}: {} ({}, wheel law {}, {} runs from seed {}, true path {:.2} m median)",
@@ -413,41 +419,45 @@ pub fn run(args: &Args) -> Result<()> {
     let (calibration, lab) = args.vehicle.calibrate(&drive, &vehicle, &settings)?;
     spinner.finish_and_clear();
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let calibration_doc = CalibrationSummary::new(&args.vehicle.calibration, &drive, lab.as_ref());
+    if let Some(grid) = &args.mismatch {
+        let grid = crate::mismatch::load_grid(grid)?;
+        let base = crate::mismatch::base_table(args.vehicle.sim_config.as_deref())?;
+        let bar = crate::progress::bar(
+            (grid.cells.len() * scenarios.len() * args.runs) as u64,
+            "runs",
+        );
+        let mut cells = Vec::new();
+        for cell in &grid.cells {
+            // The lab calibrated the base vehicle; the test runs drive the cell's.
+            let settings = cell.settings(&base)?;
+            let docs = scenarios
+                .iter()
+                .map(|s| {
+                    bar.set_message(format!("{}: {}", cell.name, s.name));
+                    run_scenario(args, &vehicle, &settings, &calibration, *s, threads, &bar)
+                })
+                .collect::<Result<Vec<_>>>()?;
+            cells.push(crate::mismatch::CellDoc::new(&cell.name, docs));
+        }
+        bar.finish_and_clear();
+        let report =
+            crate::mismatch::MismatchReport::new(calibration_doc, args.runs, args.seed, cells);
+        return crate::report::emit(&report, args.json);
+    }
     let bar = crate::progress::bar((scenarios.len() * args.runs) as u64, "runs");
     let mut docs = Vec::new();
     for s in scenarios {
         bar.set_message(s.name);
-        let experiment = Experiment {
-            vehicle: &vehicle,
-            calibration: &calibration,
-            settings: &settings,
-            law: args.vehicle.wheel_law,
-            scenario: s,
-        };
-        let campaign = args
-            .record
-            .as_deref()
-            .map(|dir| crate::scenario_record::Campaign {
-                dir,
-                scenario: s.name,
-                vehicle: &vehicle,
-                settings: &settings,
-                calibration: &calibration,
-                flags: &args.vehicle,
-            });
-        let observers = |seed| match &campaign {
-            Some(c) => c.observer(seed),
-            None => Ok(None),
-        };
-        let results = experiment.monte_carlo_observed(
-            args.seed,
-            args.runs,
+        docs.push(run_scenario(
+            args,
+            &vehicle,
+            &settings,
+            &calibration,
+            s,
             threads,
-            &|| bar.inc(1),
-            &observers,
-        )?;
-        let summary = summarize(&results);
-        docs.push(ScenarioDoc::new(&vehicle, args, s, &results, &summary));
+            &bar,
+        )?);
     }
     bar.finish_and_clear();
     let scenarios = match docs.len() {
@@ -456,7 +466,51 @@ pub fn run(args: &Args) -> Result<()> {
     };
     let report = ScenarioReport {
         scenarios,
-        calibration: CalibrationSummary::new(&args.vehicle.calibration, &drive, lab.as_ref()),
+        calibration: calibration_doc,
     };
     crate::report::emit(&report, args.json)
+}
+
+/// One scenario's runs on the vehicle `settings` simulates, the estimators told
+/// `calibration`; each recorded under `--record`.
+fn run_scenario(
+    args: &Args,
+    vehicle: &Vehicle,
+    settings: &SimSettings,
+    calibration: &Calibration,
+    s: Scenario,
+    threads: usize,
+    bar: &indicatif::ProgressBar,
+) -> Result<ScenarioDoc> {
+    let experiment = Experiment {
+        vehicle,
+        calibration,
+        settings,
+        law: args.vehicle.wheel_law,
+        scenario: s,
+    };
+    let campaign = args
+        .record
+        .as_deref()
+        .map(|dir| crate::scenario_record::Campaign {
+            dir,
+            scenario: s.name,
+            vehicle,
+            settings,
+            calibration,
+            flags: &args.vehicle,
+        });
+    let observers = |seed| match &campaign {
+        Some(c) => c.observer(seed),
+        None => Ok(None),
+    };
+    let results = experiment.monte_carlo_observed(
+        args.seed,
+        args.runs,
+        threads,
+        &|| bar.inc(1),
+        &observers,
+    )?;
+    let summary = summarize(&results);
+    Ok(ScenarioDoc::new(vehicle, args, s, &results, &summary))
 }

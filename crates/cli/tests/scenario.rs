@@ -167,3 +167,73 @@ fn bad_inputs_exit_2_with_one_line() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_mismatch_campaign_reports_each_cell_and_flags_the_inconsistent() {
+    let dir = std::env::temp_dir().join(format!("odocab-mismatch-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("dir");
+    let grid = dir.join("grid.toml");
+    std::fs::write(
+        &grid,
+        "[[cell]]\nname = \"as calibrated\"\n\n[[cell]]\nname = \"gyro scale +2 %\"\nsim.gyro.scale_mv_per_deg_s = -22.848\n",
+    )
+    .expect("written");
+    let grid = grid.to_string_lossy().into_owned();
+    let doc = json(&[
+        "scenario",
+        "circles50",
+        "--runs",
+        "2",
+        "--mismatch",
+        &grid,
+        "--json",
+    ]);
+    let cells = doc["cells"].as_array().expect("cells");
+    assert_eq!(cells.len(), 2);
+    let ekf_end = |c: &serde_json::Value| {
+        c["scenarios"][0]["estimators"]["ekf"]["end_position_error_m"]["median"]
+            .as_f64()
+            .expect("end error")
+    };
+    // The lab calibrated the gyro at its shipped scale: 2 % off in the runs, `ekf`'s
+    // heading drifts in the turns and it says so, inconsistent.
+    assert!(
+        ekf_end(&cells[1]) > 3.0 * ekf_end(&cells[0]),
+        "{} {}",
+        ekf_end(&cells[1]),
+        ekf_end(&cells[0])
+    );
+    let flagged: Vec<&str> = doc["inconsistent"]
+        .as_array()
+        .expect("list")
+        .iter()
+        .filter_map(|v| v.as_str())
+        .collect();
+    assert!(
+        flagged.contains(&"gyro scale +2 % / circles50 / ekf"),
+        "{flagged:?}"
+    );
+    // The oracle is told the true gyro: consistent in both.
+    assert!(
+        !flagged.iter().any(|f| f.ends_with("ekf-oracle")),
+        "{flagged:?}"
+    );
+    let bad = dir.join("bad.toml");
+    std::fs::write(&bad, "[[cell]]\nname = \"x\"\nsim.gyro.noize = 1\n").expect("written");
+    fails_with_one_line(
+        &[
+            "scenario",
+            "circles50",
+            "--runs",
+            "1",
+            "--mismatch",
+            &bad.to_string_lossy(),
+        ],
+        "noize",
+    );
+    fails_with_one_line(
+        &["scenario", "circles50", "--mismatch", "nosuch.toml"],
+        "nosuch.toml",
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}

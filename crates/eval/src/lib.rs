@@ -16,6 +16,8 @@
 //! - [`metrics`]: ATE, RPE per distance and NEES of each run, sampled at 10 Hz, and
 //!   the NEES mean over runs against its chi-square bounds.
 //! - [`stats`] and [`report`]: medians and 95th percentiles over runs.
+//! - [`mismatch`]: grids of simulated vehicles that differ from what the estimators
+//!   were told, for mismatch campaigns.
 //!
 //! `sim`, `filter` and `calib` re-export the crates this one builds on, for the binary.
 
@@ -24,6 +26,7 @@ pub mod calibration_drive;
 pub mod end_error;
 pub mod error;
 pub mod metrics;
+pub mod mismatch;
 pub mod registry;
 pub mod report;
 pub mod runner;

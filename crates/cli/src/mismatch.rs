@@ -1,0 +1,144 @@
+//! `odocab scenario … --mismatch FILE|default`: the scenarios on every vehicle of a
+//! mismatch grid, and the report that says, cell by cell, how each estimator fares and
+//! where it is inconsistent (its mean NEES outside its bounds).
+
+use crate::report::Report;
+use crate::scenario::{CalibrationSummary, ScenarioDoc};
+use anyhow::{Context, Result};
+use odocab_eval::mismatch::Grid;
+use serde::Serialize;
+use std::io::{self, Write};
+
+/// The grid of `--mismatch`: `default`, or a file.
+pub fn load_grid(arg: &str) -> Result<Grid> {
+    if arg == "default" {
+        return Ok(Grid::default_grid());
+    }
+    let text = std::fs::read_to_string(arg).with_context(|| format!("cannot read {arg}"))?;
+    Grid::from_toml(&text).with_context(|| arg.to_string())
+}
+
+/// The settings file of `--sim-config` as a table (empty: the shipped settings).
+pub fn base_table(path: Option<&str>) -> Result<toml::Table> {
+    let Some(path) = path else {
+        return Ok(toml::Table::new());
+    };
+    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {path}"))?;
+    toml::from_str(&text).with_context(|| path.to_string())
+}
+
+/// One cell's scenarios.
+#[derive(Serialize)]
+pub struct CellDoc {
+    cell: String,
+    scenarios: Vec<ScenarioDoc>,
+}
+
+impl CellDoc {
+    /// The cell `name` and its scenarios' documents.
+    pub fn new(name: &str, scenarios: Vec<ScenarioDoc>) -> CellDoc {
+        CellDoc {
+            cell: name.to_string(),
+            scenarios,
+        }
+    }
+}
+
+/// The report of a mismatch campaign.
+#[derive(Serialize)]
+pub struct MismatchReport {
+    calibration: CalibrationSummary,
+    runs: usize,
+    first_seed: u64,
+    cells: Vec<CellDoc>,
+    /// Cells × scenarios × estimators whose mean NEES is outside its bounds.
+    inconsistent: Vec<String>,
+}
+
+impl MismatchReport {
+    /// The campaign's documents; the inconsistent ones listed.
+    pub fn new(
+        calibration: CalibrationSummary,
+        runs: usize,
+        first_seed: u64,
+        cells: Vec<CellDoc>,
+    ) -> MismatchReport {
+        let mut inconsistent = Vec::new();
+        for c in &cells {
+            for s in &c.scenarios {
+                for (name, e) in &s.estimators.0 {
+                    if e.nees
+                        .is_some_and(|n| !(n.lower..=n.upper).contains(&n.mean))
+                    {
+                        inconsistent.push(format!("{} / {} / {name}", c.cell, s.scenario));
+                    }
+                }
+            }
+        }
+        MismatchReport {
+            calibration,
+            runs,
+            first_seed,
+            cells,
+            inconsistent,
+        }
+    }
+}
+
+impl Report for MismatchReport {
+    fn write_table(&self, out: &mut dyn Write) -> io::Result<()> {
+        writeln!(out, "{}", self.calibration.line())?;
+        writeln!(
+            out,
+            "mismatch: {} cells, {} runs each from seed {}; per estimator: end position \
+             error m (median), ATE m (median), mean NEES (* outside its 95 % bounds)\n",
+            self.cells.len(),
+            self.runs,
+            self.first_seed
+        )?;
+        let Some(first) = self.cells.first() else {
+            return Ok(());
+        };
+        for (k, s) in first.scenarios.iter().enumerate() {
+            writeln!(out, "scenario {}", s.scenario)?;
+            write!(out, "{:<42}", "cell")?;
+            for (name, _) in &s.estimators.0 {
+                write!(out, " {name:>24}")?;
+            }
+            writeln!(out)?;
+            for c in &self.cells {
+                let Some(doc) = c.scenarios.get(k) else {
+                    continue;
+                };
+                write!(out, "{:<42}", c.cell)?;
+                for (_, e) in &doc.estimators.0 {
+                    let nees = e.nees.map_or("      -".to_string(), |n| {
+                        let mark = if (n.lower..=n.upper).contains(&n.mean) {
+                            ' '
+                        } else {
+                            '*'
+                        };
+                        format!("{:>7.2}{mark}", n.mean)
+                    });
+                    write!(
+                        out,
+                        " {:>7.3} {:>7.3} {nees}",
+                        e.end_position_error_m.median, e.ate_m.median
+                    )?;
+                }
+                writeln!(out)?;
+            }
+            writeln!(out)?;
+        }
+        if self.inconsistent.is_empty() {
+            writeln!(out, "every filter consistent in every cell")
+        } else {
+            writeln!(
+                out,
+                "inconsistent ({}): {}",
+                self.inconsistent.len(),
+                self.inconsistent.join("; ")
+            )
+        }
+    }
+}
