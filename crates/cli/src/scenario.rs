@@ -428,14 +428,20 @@ pub fn run(args: &Args) -> Result<()> {
             "runs",
         );
         let mut cells = Vec::new();
-        for cell in &grid.cells {
+        for (index, cell) in grid.cells.iter().enumerate() {
             // The lab calibrated the base vehicle; the test runs drive the cell's.
             let settings = cell.settings(&base)?;
             let docs = scenarios
                 .iter()
                 .map(|s| {
                     bar.set_message(format!("{}: {}", cell.name, s.name));
-                    run_scenario(args, &vehicle, &settings, &calibration, *s, threads, &bar)
+                    let on = On {
+                        vehicle: &vehicle,
+                        settings: &settings,
+                        calibration: &calibration,
+                        cell: Some((index, cell)),
+                    };
+                    run_scenario(args, &on, *s, threads, &bar)
                 })
                 .collect::<Result<Vec<_>>>()?;
             cells.push(crate::mismatch::CellDoc::new(&cell.name, docs));
@@ -447,17 +453,15 @@ pub fn run(args: &Args) -> Result<()> {
     }
     let bar = crate::progress::bar((scenarios.len() * args.runs) as u64, "runs");
     let mut docs = Vec::new();
+    let on = On {
+        vehicle: &vehicle,
+        settings: &settings,
+        calibration: &calibration,
+        cell: None,
+    };
     for s in scenarios {
         bar.set_message(s.name);
-        docs.push(run_scenario(
-            args,
-            &vehicle,
-            &settings,
-            &calibration,
-            s,
-            threads,
-            &bar,
-        )?);
+        docs.push(run_scenario(args, &on, s, threads, &bar)?);
     }
     bar.finish_and_clear();
     let scenarios = match docs.len() {
@@ -471,17 +475,31 @@ pub fn run(args: &Args) -> Result<()> {
     crate::report::emit(&report, args.json)
 }
 
-/// One scenario's runs on the vehicle `settings` simulates, the estimators told
-/// `calibration`; each recorded under `--record`.
+/// What the runs drive and what the estimators are told.
+struct On<'a> {
+    vehicle: &'a Vehicle,
+    /// The simulated vehicle (a mismatch cell's, with `cell`).
+    settings: &'a SimSettings,
+    calibration: &'a Calibration,
+    /// The mismatch cell and its index in the grid.
+    cell: Option<(usize, &'a odocab_eval::mismatch::Cell)>,
+}
+
+/// One scenario's runs on the vehicle `on.settings` simulates, the estimators told
+/// `on.calibration`; each recorded under `--record`.
 fn run_scenario(
     args: &Args,
-    vehicle: &Vehicle,
-    settings: &SimSettings,
-    calibration: &Calibration,
+    on: &On<'_>,
     s: Scenario,
     threads: usize,
     bar: &indicatif::ProgressBar,
 ) -> Result<ScenarioDoc> {
+    let On {
+        vehicle,
+        settings,
+        calibration,
+        cell,
+    } = *on;
     let experiment = Experiment {
         vehicle,
         calibration,
@@ -499,6 +517,7 @@ fn run_scenario(
             settings,
             calibration,
             flags: &args.vehicle,
+            cell,
         });
     let observers = |seed| match &campaign {
         Some(c) => c.observer(seed),

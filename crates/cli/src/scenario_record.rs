@@ -27,6 +27,9 @@ pub struct Campaign<'a> {
     pub calibration: &'a odocab_eval::filter::Calibration,
     /// The vehicle's flags, for the recorded configuration.
     pub flags: &'a SimulatedVehicle,
+    /// The mismatch cell the runs drive and its index in the grid, if any: its runs go
+    /// to DIR/NN-CELL/ (NN from 01, in grid order).
+    pub cell: Option<(usize, &'a odocab_eval::mismatch::Cell)>,
 }
 
 impl Campaign<'_> {
@@ -40,8 +43,16 @@ impl Campaign<'_> {
         config.insert("scenario".into(), self.scenario.to_string());
         config.insert("seed".into(), seed.to_string());
         crate::vehicle_arg::describe(self.flags, &mut config).map_err(invalid)?;
+        let mut dir = self.dir.to_path_buf();
+        if let Some((index, cell)) = self.cell {
+            config.insert("mismatch_cell".into(), cell.name.clone());
+            config.insert("mismatch_sim".into(), cell.sim.to_string());
+            dir.push(format!("{:02}-{}", index + 1, slug(&cell.name)));
+            std::fs::create_dir_all(&dir)
+                .map_err(|e| EvalError::Invalid(format!("--record: {}: {e}", dir.display())))?;
+        }
         let header = crate::record::header(self.vehicle, &setups, config).map_err(invalid)?;
-        let path = self.dir.join(format!("{}-{seed}.mcap", self.scenario));
+        let path = dir.join(format!("{}-{seed}.mcap", self.scenario));
         let (sender, handle) =
             crate::record::start(&path.to_string_lossy(), &header).map_err(invalid)?;
         Ok(Some(Box::new(RunRecorder {
@@ -51,6 +62,22 @@ impl Campaign<'_> {
             last: None,
         })))
     }
+}
+
+/// A cell's name as a directory name: letters and digits, the rest `-`.
+fn slug(name: &str) -> String {
+    let s: String = name
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() {
+                c.to_ascii_lowercase()
+            } else {
+                '-'
+            }
+        })
+        .collect();
+    let parts: Vec<&str> = s.split('-').filter(|p| !p.is_empty()).collect();
+    parts.join("-")
 }
 
 struct RunRecorder {

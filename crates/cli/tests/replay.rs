@@ -263,3 +263,40 @@ fn recording_to_a_full_disk_ends_in_one_line() {
         "drop --headless",
     );
 }
+
+#[test]
+fn a_run_with_the_dashboard_recorded_in_real_time_replays_bit_for_bit() {
+    let dir = temp_dir("dashboard");
+    let file = path(&dir, "live.mcap");
+    // Three seconds on the wall clock, the recorder's writer polling beside the loop.
+    let out = odocab(&[
+        "sim",
+        "--record",
+        &file,
+        "--duration",
+        "3",
+        "--bind",
+        "127.0.0.1:0",
+        "--calibration",
+        "nominal",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("recorded: ") && !stderr.contains("DROPPED"),
+        "{stderr}"
+    );
+    let replay = json(&["replay", &file, "--json"]);
+    // 3 s at 500 Hz, estimates at 10 Hz: about 30 samples of five estimators.
+    assert!(reproduced(&replay) >= 5 * 25, "{}", replay["reproduction"]);
+    assert!(
+        replay["frames"].as_u64().is_some_and(|n| n > 1200),
+        "{}",
+        replay["frames"]
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
