@@ -330,6 +330,21 @@ fn a_corrupted_chunk_is_named_and_what_precedes_it_salvaged() {
 }
 
 #[test]
+fn a_chunk_that_claims_a_huge_size_is_refused_not_allocated() {
+    let path = temp("huge");
+    write(&path, &entries(600));
+    let mut bytes = std::fs::read(&path).expect("read");
+    let summary = mcap::Summary::read(&bytes).expect("summary").expect("a summary");
+    // The chunk record: opcode, length, then start and end times, then the size.
+    let at = summary.chunk_indexes[0].chunk_start_offset as usize + 9 + 16;
+    bytes[at..at + 8].copy_from_slice(&(u64::MAX / 3).to_le_bytes());
+    std::fs::write(&path, &bytes).expect("written");
+    let e = message(read_recording(&path, ReadMode::Strict).expect_err("hostile"));
+    assert!(e.contains("claims") && e.lines().count() == 1, "{e}");
+    std::fs::remove_file(&path).ok();
+}
+
+#[test]
 fn empty_and_foreign_files_are_refused_in_one_line() {
     let path = temp("empty");
     std::fs::write(&path, b"").expect("written");

@@ -14,6 +14,9 @@ use odocab_model::{Pose2, SensorFrame, Time, Vehicle};
 use std::collections::{BTreeMap, HashMap};
 use std::path::Path;
 
+/// The largest chunk read (the writer's are a second of data, a few MB at most).
+const MAX_CHUNK_BYTES: u64 = 1 << 30;
+
 /// What to do with a damaged file.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ReadMode {
@@ -139,6 +142,13 @@ impl State {
                 .messages
                 .push((header.channel_id, data.into_owned())),
             Record::Chunk { header, data } => {
+                // A hostile header must not make the reader allocate what it claims.
+                if header.uncompressed_size > MAX_CHUNK_BYTES {
+                    return Err(format!(
+                        "a chunk claims {} bytes uncompressed (more than {MAX_CHUNK_BYTES})",
+                        header.uncompressed_size
+                    ));
+                }
                 let reader = mcap::read::ChunkReader::new(header, &data)
                     .map_err(|e| format!("bad chunk: {e}"))?;
                 for r in reader {
