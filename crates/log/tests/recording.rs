@@ -334,7 +334,9 @@ fn a_chunk_that_claims_a_huge_size_is_refused_not_allocated() {
     let path = temp("huge");
     write(&path, &entries(600));
     let mut bytes = std::fs::read(&path).expect("read");
-    let summary = mcap::Summary::read(&bytes).expect("summary").expect("a summary");
+    let summary = mcap::Summary::read(&bytes)
+        .expect("summary")
+        .expect("a summary");
     // The chunk record: opcode, length, then start and end times, then the size.
     let at = summary.chunk_indexes[0].chunk_start_offset as usize + 9 + 16;
     bytes[at..at + 8].copy_from_slice(&(u64::MAX / 3).to_le_bytes());
