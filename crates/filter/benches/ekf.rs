@@ -2,6 +2,8 @@
 //! scalar measurement, against the same step written with heap-allocated `DMatrix`
 //! (the textbook way, and what a dynamically-sized filter library does), in the same run.
 //!
+//! The Joseph form's covariance update, through I − KH against its rank-1 form.
+//!
 //! `cargo bench -p odocab-filter --bench ekf`
 
 use criterion::{criterion_group, criterion_main, Criterion};
@@ -102,5 +104,36 @@ fn ekf_step(c: &mut Criterion) {
     bench_dynamic::<6>(c, "ekf_step/dmatrix/6x1");
 }
 
-criterion_group!(benches, ekf_step);
+/// The Joseph-form covariance update of one scalar measurement on `ekf`'s 8 states:
+/// the product through I − KH (the code before) against the rank-1 form now in
+/// `Ekf::update` (`odocab_filter::joseph`), in the same run.
+fn joseph_update(c: &mut Criterion) {
+    const N: usize = 8;
+    let l = SMatrix::<f64, N, N>::from_fn(|i, j| ((i * 7 + j * 3) % 11) as f64 * 0.01);
+    let p = l * l.transpose() + SMatrix::<f64, N, N>::identity() * 1e-3;
+    let mut h = SMatrix::<f64, 1, N>::zeros();
+    h[2] = 1.0;
+    h[5] = -0.3;
+    let r = SMatrix::<f64, 1, 1>::new(1e-4);
+    let hp = h * p;
+    let s = hp * h.transpose() + r;
+    let k = hp.transpose() / s[(0, 0)];
+    let mut group = c.benchmark_group("joseph_8_states_1_measurement");
+    group.bench_function("through I - KH (before)", |b| {
+        b.iter(|| {
+            let (p, h, k, r) = (black_box(&p), black_box(&h), black_box(&k), black_box(&r));
+            let i_kh = SMatrix::<f64, N, N>::identity() - k * h;
+            black_box(i_kh * p * i_kh.transpose() + k * r * k.transpose())
+        })
+    });
+    group.bench_function("rank-1 form (now)", |b| {
+        b.iter(|| {
+            let (p, h, k, r) = (black_box(&p), black_box(&h), black_box(&k), black_box(&r));
+            black_box(odocab_filter::joseph(p, &(h * p), h, k, r))
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, ekf_step, joseph_update);
 criterion_main!(benches);

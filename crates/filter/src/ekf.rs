@@ -218,8 +218,7 @@ impl<const N: usize> Ekf<N> {
         // K = P Hᵀ S⁻¹ = (S⁻¹ H P)ᵀ, P and S being symmetric.
         let k = chol.solve(&hp).transpose();
         let x_new = self.wrap_state(x + k * y);
-        let i_kh = SMatrix::<f64, N, N>::identity() - k * h;
-        let p_new = symmetrize(&(i_kh * p * i_kh.transpose() + k * r * k.transpose()));
+        let p_new = symmetrize(&joseph(p, &hp, &h, &k, &r));
         if !(all_finite(x_new.as_slice()) && all_finite(p_new.as_slice())) {
             return UpdateOutcome::Failed(Failure::NonFinitePosterior);
         }
@@ -235,6 +234,21 @@ impl<const N: usize> Ekf<N> {
         }
         x
     }
+}
+
+/// The Joseph form (I − KH) P (I − KH)ᵀ + K R Kᵀ, the product taken in its rank-M
+/// structure: (I − KH) P = P − K (HP) and A (I − KH)ᵀ = A − (A Hᵀ) Kᵀ, so an update of
+/// M measurements costs O(N²M) instead of the O(N³) of forming I − KH
+/// (`benches/ekf.rs`, `joseph`). `hp` is H P.
+pub fn joseph<const N: usize, const M: usize>(
+    p: &SMatrix<f64, N, N>,
+    hp: &SMatrix<f64, M, N>,
+    h: &SMatrix<f64, M, N>,
+    k: &SMatrix<f64, N, M>,
+    r: &SMatrix<f64, M, M>,
+) -> SMatrix<f64, N, N> {
+    let a = p - k * hp;
+    a - (a * h.transpose()) * k.transpose() + k * r * k.transpose()
 }
 
 #[cfg(test)]
@@ -255,6 +269,29 @@ mod tests {
 
     fn close(a: f64, b: f64, tol: f64) -> bool {
         (a - b).abs() <= tol
+    }
+
+    proptest! {
+        /// The rank-M Joseph form is the full product (I − KH) P (I − KH)ᵀ + K R Kᵀ for
+        /// any gain K, not only the optimal one.
+        #[test]
+        fn the_structured_joseph_form_is_the_full_product(
+            l in proptest::collection::vec(-2.0f64..2.0, 16),
+            hv in proptest::collection::vec(-1.0f64..1.0, 8),
+            kv in proptest::collection::vec(-1.0f64..1.0, 8),
+            r in 1e-6f64..1.0,
+        ) {
+            let l = Matrix4::from_row_slice(&l);
+            let p = l * l.transpose() + Matrix4::identity() * 1e-3;
+            let h = Matrix2x4::from_row_slice(&hv);
+            let k = Matrix2x4::from_row_slice(&kv).transpose();
+            let r = Matrix2::identity() * r;
+            let i_kh = Matrix4::identity() - k * h;
+            let full = i_kh * p * i_kh.transpose() + k * r * k.transpose();
+            let fast = joseph(&p, &(h * p), &h, &k, &r);
+            let scale = full.abs().max().max(1.0);
+            prop_assert!((full - fast).abs().max() <= 1e-12 * scale, "{full} {fast}");
+        }
     }
 
     #[test]

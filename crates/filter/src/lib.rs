@@ -45,7 +45,7 @@ pub mod seed_ekf;
 pub const GYRO_SAMPLE_HZ: f64 = 500.0;
 
 pub use calibration::{with_wheel_radii, Calibration, GyroNoise, OdometryNoise, SteerCalibration};
-pub use ekf::{Ekf, Failure, UpdateCounts, UpdateOutcome};
+pub use ekf::{joseph, Ekf, Failure, UpdateCounts, UpdateOutcome};
 pub use error::FilterError;
 pub use estimator::{Estimate, Estimator};
 pub use gate::{chi_square_cdf, chi_square_quantile, Gate};
