@@ -178,21 +178,42 @@ fn at_point(e: Estimate, p: [f64; 2]) -> Estimate {
 /// Compares a recorded estimate with the replayed estimator's, component by component.
 fn compare(recorded: &EstimateEntry, estimator: &dyn Estimator, out: &mut Reproduction) {
     let now = estimator.estimate();
-    let mut a = vec![recorded.pose.x, recorded.pose.y, recorded.pose.theta];
-    let mut b = vec![now.pose.x, now.pose.y, now.pose.theta];
+    // Pose, then the covariance's upper triangle (what the recording keeps).
+    let mut a = [
+        recorded.pose.x,
+        recorded.pose.y,
+        recorded.pose.theta,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+    ];
+    let mut b = [
+        now.pose.x,
+        now.pose.y,
+        now.pose.theta,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+    ];
     match (recorded.covariance, now.covariance) {
         (Some(c), Some(p)) => {
-            // The recording keeps the upper triangle; compare that.
-            for (r, k) in [(0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2)] {
-                a.push(c[3 * r + k]);
-                b.push(p[(r, k)]);
+            for (i, (r, k)) in [(0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2)]
+                .into_iter()
+                .enumerate()
+            {
+                a[3 + i] = c[3 * r + k];
+                b[3 + i] = p[(r, k)];
             }
         }
         (None, None) => {}
-        _ => {
-            a.push(0.0);
-            b.push(f64::INFINITY);
-        }
+        // One has a covariance, the other not: never the same.
+        _ => b[3] = f64::INFINITY,
     }
     out.compared += 1;
     let same = |x: f64, y: f64| x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan());

@@ -57,7 +57,7 @@ pub struct Args {
     #[arg(long, value_name = "FILE.mcap")]
     pub(crate) record: Option<String>,
     /// With --record: estimates recorded per second: 10, 25, 50, 100, 250 or 500
-    /// (every estimate). Five estimators of a drive take about 0.75 MB a minute at
+    /// (every estimate). Five estimators of a drive take 0.75–1.06 MB a minute at
     /// 10 Hz, 4 MB at 100 Hz, 18 MB at 500 Hz. The truth stays at 10 Hz.
     #[arg(long, default_value_t = 10, value_name = "HZ")]
     pub(crate) record_estimates_hz: u32,

@@ -55,7 +55,7 @@ pub fn read_recording(path: &Path, mode: ReadMode) -> Result<Recording> {
     if let Some((at, message)) = damage {
         match mode {
             ReadMode::Strict => {
-                let kept = state.frames.len();
+                let kept = state.data.frames.len();
                 return Err(fail(
                     at,
                     format!(
@@ -81,13 +81,8 @@ struct State {
     vehicle: Option<Vehicle>,
     /// Channel id → topic.
     channels: HashMap<u16, String>,
-    frames: Vec<SensorFrame>,
-    commands: Vec<CommandEntry>,
-    estimates: Vec<EstimateEntry>,
-    truth: Vec<TruthEntry>,
-    end: Option<TruthEntry>,
-    logs: Vec<(Time, LogLevel, String, String)>,
-    last_stats: Option<StatsEntry>,
+    /// What the whole chunks read so far hold.
+    data: Contents,
     damage: Option<String>,
 }
 
@@ -182,69 +177,22 @@ impl State {
     }
 
     fn commit(&mut self, pending: Pending) -> std::result::Result<(), String> {
-        let mut staged = Staged::default();
-        let mut channels = self.channels.clone();
-        for (id, topic) in pending.channels {
-            channels.insert(id, topic);
-        }
+        // A damaged chunk ends the reading, so its channels may stay declared.
+        self.channels.extend(pending.channels);
+        let mut staged = Contents::default();
         for (channel, data) in &pending.messages {
-            let Some(topic) = channels.get(channel) else {
+            let Some(topic) = self.channels.get(channel) else {
                 return Err(format!("a message on channel {channel}, never declared"));
             };
-            self.decode(topic, data, &mut staged)
+            decode(self.vehicle.as_ref(), topic, data, &mut staged)
                 .map_err(|e| format!("{topic}: {e}"))?;
         }
-        self.channels = channels;
-        let last = self.frames.last().map(|f| f.time);
-        if let (Some(last), Some(first)) = (last, staged.frames.first()) {
-            if first.time < last {
-                return Err("a frame goes back in time".into());
-            }
-        }
-        if staged.frames.windows(2).any(|w| w[1].time < w[0].time) {
+        let last = self.data.frames.last().map(|f| f.time);
+        let times = last.into_iter().chain(staged.frames.iter().map(|f| f.time));
+        if times.clone().zip(times.skip(1)).any(|(a, b)| b < a) {
             return Err("a frame goes back in time".into());
         }
-        self.frames.append(&mut staged.frames);
-        self.commands.append(&mut staged.commands);
-        self.estimates.append(&mut staged.estimates);
-        self.truth.append(&mut staged.truth);
-        self.logs.append(&mut staged.logs);
-        if staged.stats.is_some() {
-            self.last_stats = staged.stats;
-        }
-        if staged.end.is_some() {
-            self.end = staged.end;
-        }
-        Ok(())
-    }
-
-    fn decode(
-        &mut self,
-        topic: &str,
-        data: &[u8],
-        out: &mut Staged,
-    ) -> std::result::Result<(), String> {
-        let vehicle = || {
-            self.vehicle
-                .as_ref()
-                .ok_or_else(|| "a message before the recording's header".to_string())
-        };
-        match topic {
-            topics::TICKS => {
-                messages::read_ticks(data, vehicle()?, &mut out.frames, &mut out.commands)?
-            }
-            topics::ESTIMATES => messages::read_estimates(data, &mut out.estimates)?,
-            topics::TRUTH => out.truth.push(messages::read_truth(data)?),
-            topics::END => out.end = Some(messages::read_truth(data)?),
-            topics::STATS => out.stats = Some(messages::read_stats(data)?),
-            topics::LOG => {
-                use prost_free::decode_log;
-                if let Some(l) = decode_log(data) {
-                    out.logs.push(l);
-                }
-            }
-            _ => {}
-        }
+        self.data.append(staged);
         Ok(())
     }
 
@@ -291,20 +239,44 @@ impl State {
                 estimators,
                 config: self.metadata.get("config").cloned().unwrap_or_default(),
             },
-            frames: self.frames,
-            commands: self.commands,
-            estimates: self.estimates,
-            truth: self.truth,
-            end: self.end,
-            logs: self.logs,
-            last_stats: self.last_stats,
+            frames: self.data.frames,
+            commands: self.data.commands,
+            estimates: self.data.estimates,
+            truth: self.data.truth,
+            end: self.data.end,
+            logs: self.data.logs,
+            last_stats: self.data.stats,
             damage: self.damage,
         })
     }
 }
 
+/// Decodes one message of `topic` into `out`; Foxglove's views and unknown topics are
+/// skipped.
+fn decode(
+    vehicle: Option<&Vehicle>,
+    topic: &str,
+    data: &[u8],
+    out: &mut Contents,
+) -> std::result::Result<(), String> {
+    let vehicle = || vehicle.ok_or_else(|| "a message before the recording's header".to_string());
+    match topic {
+        topics::TICKS => {
+            messages::read_ticks(data, vehicle()?, &mut out.frames, &mut out.commands)?
+        }
+        topics::ESTIMATES => messages::read_estimates(data, &mut out.estimates)?,
+        topics::TRUTH => out.truth.push(messages::read_truth(data)?),
+        topics::END => out.end = Some(messages::read_truth(data)?),
+        topics::STATS => out.stats = Some(messages::read_stats(data)?),
+        topics::LOG => out.logs.extend(prost_free::decode_log(data)),
+        _ => {}
+    }
+    Ok(())
+}
+
+/// What messages hold: a chunk's, then the whole file's.
 #[derive(Default)]
-struct Staged {
+struct Contents {
     frames: Vec<SensorFrame>,
     commands: Vec<CommandEntry>,
     estimates: Vec<EstimateEntry>,
@@ -312,6 +284,18 @@ struct Staged {
     end: Option<TruthEntry>,
     logs: Vec<(Time, LogLevel, String, String)>,
     stats: Option<StatsEntry>,
+}
+
+impl Contents {
+    fn append(&mut self, mut later: Contents) {
+        self.frames.append(&mut later.frames);
+        self.commands.append(&mut later.commands);
+        self.estimates.append(&mut later.estimates);
+        self.truth.append(&mut later.truth);
+        self.logs.append(&mut later.logs);
+        self.stats = later.stats.or(self.stats);
+        self.end = later.end.or(self.end);
+    }
 }
 
 /// The Foxglove `Log` messages, decoded with the schema's own types.
