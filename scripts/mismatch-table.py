@@ -1,17 +1,19 @@
 #!/usr/bin/env python3
 """Markdown tables of a mismatch campaign (`odocab scenario all --mismatch default
---json`, on stdin): per estimator, the mean NEES of every cell and scenario (* outside
-its 95 % bounds), and `ekf`'s median end position error."""
+--json`, on stdin): per estimator, the mean NEES of every cell and scenario with the 95 %
+interval of the expected NEES (* overconfident, ~ conservative beyond the ×1.25
+tolerance), and `ekf`'s median end position error."""
 import json
 import sys
+
+MARKS = {"overconfident": "*", "conservative": "~"}
 
 
 def nees(e):
     n = e.get("nees")
     if not n:
         return "-"
-    mark = "" if n["lower"] <= n["mean"] <= n["upper"] else "*"
-    return f"{n['mean']:.2f}{mark}"
+    return f"{n['mean']:.2f}{MARKS.get(n['verdict'], '')}"
 
 
 def main():
@@ -20,7 +22,7 @@ def main():
     scenarios = [s["scenario"] for s in cells[0]["scenarios"]]
     print(f"{doc['runs']} runs a cell from seed {doc['first_seed']}.\n")
     for name in ["ekf", "model-ekf", "ekf-oracle"]:
-        print(f"Mean NEES of `{name}` (* outside its 95 % bounds):\n")
+        print(f"Mean NEES of `{name}` (* overconfident, ~ conservative):\n")
         print("| cell | " + " | ".join(scenarios) + " |")
         print("|---|" + "---|" * len(scenarios))
         for c in cells:
@@ -37,9 +39,15 @@ def main():
             o = s["estimators"]["ekf-oracle"]["end_position_error_m"]["median"]
             row.append(f"{e:.3f} ({o:.3f})")
         print(f"| {c['cell']} | " + " | ".join(row) + " |")
-    print(f"\nInconsistent: {len(doc['inconsistent'])} of "
-          f"{len(cells) * len(scenarios) * len(cells[0]['scenarios'][0]['estimators'])} "
-          "cell × scenario × estimator entries.")
+    entries = len(cells) * len(scenarios)
+    entries *= sum(1 for e in cells[0]["scenarios"][0]["estimators"].values() if e.get("nees"))
+    print(f"\nOf {entries} cell × scenario × filter entries: "
+          f"{len(doc['overconfident'])} overconfident, "
+          f"{len(doc['conservative'])} conservative.")
+    for name in ["ekf", "model-ekf", "ekf-oracle", "seed-ekf"]:
+        over = sum(1 for f in doc["overconfident"] if f.endswith(f" / {name}"))
+        cons = sum(1 for f in doc["conservative"] if f.endswith(f" / {name}"))
+        print(f"- `{name}`: {over} overconfident, {cons} conservative")
 
 
 if __name__ == "__main__":

@@ -8,7 +8,7 @@ import sys
 
 doc = json.load(sys.stdin)
 print("| scenario | estimator | end pos m median | p95 | end θ ° median | p95 | ATE m | RPE % "
-      "| mean NEES [95 % bounds] |")
+      "| mean NEES [95 % interval] |")
 print("|---|---|---|---|---|---|---|---|---|")
 for s in doc["scenarios"]:
     for name in sorted(s["estimators"]):
@@ -17,7 +17,7 @@ for s in doc["scenarios"]:
         if n is None:
             nees = "—"
         else:
-            mark = "" if n["lower"] <= n["mean"] <= n["upper"] else " ✗"
+            mark = {"overconfident": " *", "conservative": " ~"}.get(n["verdict"], "")
             nees = f"{n['mean']:.2f} [{n['lower']:.2f}, {n['upper']:.2f}]{mark}"
         print(f"| {s['scenario']} | {name} | {e['end_position_error_m']['median']:.3f} "
               f"| {e['end_position_error_m']['p95']:.3f} | {e['end_heading_error_deg']['median']:.2f} "

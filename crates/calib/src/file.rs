@@ -22,6 +22,21 @@ pub struct CalibrationFile {
     /// The odometry: what the recorded runs determined.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub odometry: Option<OdometrySection>,
+    /// How well the start pose is known.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub start: Option<StartSection>,
+}
+
+/// `[start]`: how well the vehicle's start pose is known (how it is put on its mark).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StartSection {
+    /// Standard deviation of the start heading, °.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub heading_sigma_deg: Option<f64>,
+    /// Standard deviation of the start position, per axis, m.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub position_sigma_m: Option<f64>,
 }
 
 /// `[gyro]`: the rate table's characteristic V = V0 + s·ω (s with the mounting's cos α
@@ -62,6 +77,10 @@ pub struct GyroSection {
     /// σ of the table's rate about the corrected reading, °/s, for information.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub shape_sigma_dps: Option<f64>,
+    /// Prior σ of the scale's change since the rate table (temperature, supply),
+    /// dimensionless.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scale_sigma: Option<f64>,
     /// The noise, from `odocab allan`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub noise: Option<GyroNoiseSection>,
@@ -243,6 +262,9 @@ impl CalibrationFile {
         let mut c = base.clone();
         if let Some(g) = &self.gyro {
             c.gyro = gyro_calibration(g, c.gyro);
+            if let Some(s) = g.scale_sigma {
+                c.gyro_scale_sigma = sigma("gyro.scale_sigma", s)?;
+            }
             if let Some(n) = &g.noise {
                 // °/√h → rad/√s; °/h/√h → rad/s/√s.
                 c.gyro_noise = Some(GyroNoise {
@@ -275,7 +297,24 @@ impl CalibrationFile {
                 });
             }
         }
+        if let Some(start) = &self.start {
+            if let Some(h) = start.heading_sigma_deg {
+                c.start.heading_sigma_rad = sigma("start.heading_sigma_deg", h)?.to_radians();
+            }
+            if let Some(p) = start.position_sigma_m {
+                c.start.position_sigma_m = sigma("start.position_sigma_m", p)?;
+            }
+        }
         Ok(c)
+    }
+}
+
+/// A standard deviation: finite and non-negative.
+fn sigma(what: &'static str, value: f64) -> Result<f64> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(value)
+    } else {
+        Err(invalid(what, "finite and non-negative", value))
     }
 }
 
@@ -463,6 +502,36 @@ k_theta_theta = 3e-4
             .apply(&base)
             .expect("applies");
         assert_eq!(c, base);
+    }
+
+    #[test]
+    fn the_start_and_the_gyro_scale_priors_are_the_files_to_say() {
+        let base = Calibration::nominal(&Vehicle::cycab());
+        let text = "[gyro]\nscale_sigma = 0.003\n\n[start]\nheading_sigma_deg = 0.5\nposition_sigma_m = 0.002\n";
+        let c = CalibrationFile::from_toml(text)
+            .expect("valid")
+            .apply(&base)
+            .expect("applies");
+        assert_eq!(c.gyro_scale_sigma, 0.003);
+        assert!((c.start.heading_sigma_rad - 0.5f64.to_radians()).abs() < 1e-15);
+        assert_eq!(c.start.position_sigma_m, 0.002);
+        assert_eq!(c.gyro, base.gyro);
+        // Left out, the defaults: 1 % and 2° and 1 cm.
+        assert_eq!(base.gyro_scale_sigma, 0.01);
+        assert!((base.start.heading_sigma_rad - 2f64.to_radians()).abs() < 1e-15);
+        for bad in [
+            "[start]\nheading_sigma_deg = -1.0\n",
+            "[gyro]\nscale_sigma = nan\n",
+        ] {
+            let e = CalibrationFile::from_toml(bad)
+                .and_then(|f| f.apply(&base))
+                .expect_err(bad)
+                .to_string();
+            assert!(
+                e.contains("non-negative") && !e.contains('\n'),
+                "{bad}: {e}"
+            );
+        }
     }
 
     #[test]

@@ -22,10 +22,11 @@ use nalgebra::{DMatrix, DVector, Matrix2, Vector2};
 use odocab_filter::{with_wheel_radii, Calibration, Estimator, WheelDeadReckoning};
 use odocab_model::{DriveCommand, Pose2, SensorFrame, Vehicle};
 
-/// How much the scale may drift between the calibration and a later run: each tyre's
-/// rolling radius by 0.04 % (pressure and temperature, 0.08 mm on the Cycab's 0.20 m),
-/// their mean over four wheels by half that.
-pub const DEFAULT_SCALE_DRIFT: f64 = 2e-4;
+/// How much the scale may drift between the calibration and a later run: 0.3 %, 0.6 mm
+/// on the Cycab's 0.20 m rolling radius. A tyre's rolling radius moves by a few tenths
+/// of a millimetre with 0.2 bar of pressure, 10 K of tyre temperature or a passenger's
+/// load, and by more with wear; the mismatch grid's ±0.3 % cells are a 1σ drift.
+pub const DEFAULT_SCALE_DRIFT: f64 = 3e-3;
 
 /// One run recorded between surveyed marks.
 #[derive(Clone, Debug, PartialEq)]

@@ -359,6 +359,7 @@ fn umbmark_of(
     let fitted = odocab_eval::calib::file::CalibrationFile {
         odometry: Some(section.clone()),
         gyro: None,
+        start: None,
     }
     .apply(&odocab_eval::filter::Calibration::nominal(nominal))?;
     let returns = |vehicle: &Vehicle, steer: SteerCalibration| -> Result<Vec<UmbmarkReturn>> {

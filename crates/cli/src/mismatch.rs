@@ -1,6 +1,6 @@
 //! `odocab scenario … --mismatch FILE|default`: the scenarios on every vehicle of a
 //! mismatch grid, and the report that says, cell by cell, how each estimator fares and
-//! where it is inconsistent (its mean NEES outside its bounds).
+//! where its NEES test finds it overconfident or conservative.
 
 use crate::report::Report;
 use crate::scenario::{CalibrationSummary, ScenarioDoc};
@@ -51,26 +51,29 @@ pub struct MismatchReport {
     runs: usize,
     first_seed: u64,
     cells: Vec<CellDoc>,
-    /// Cells × scenarios × estimators whose mean NEES is outside its bounds.
-    inconsistent: Vec<String>,
+    /// Cells × scenarios × estimators found overconfident.
+    overconfident: Vec<String>,
+    /// Cells × scenarios × estimators found conservative.
+    conservative: Vec<String>,
 }
 
 impl MismatchReport {
-    /// The campaign's documents; the inconsistent ones listed.
+    /// The campaign's documents; the overconfident and conservative ones listed.
     pub fn new(
         calibration: CalibrationSummary,
         runs: usize,
         first_seed: u64,
         cells: Vec<CellDoc>,
     ) -> MismatchReport {
-        let mut inconsistent = Vec::new();
+        let (mut overconfident, mut conservative) = (Vec::new(), Vec::new());
         for c in &cells {
             for s in &c.scenarios {
                 for (name, e) in &s.estimators.0 {
-                    if e.nees
-                        .is_some_and(|n| !(n.lower..=n.upper).contains(&n.mean))
-                    {
-                        inconsistent.push(format!("{} / {} / {name}", c.cell, s.scenario));
+                    let entry = format!("{} / {} / {name}", c.cell, s.scenario);
+                    match e.nees.map(|n| n.verdict) {
+                        Some("overconfident") => overconfident.push(entry),
+                        Some("conservative") => conservative.push(entry),
+                        _ => {}
                     }
                 }
             }
@@ -80,7 +83,8 @@ impl MismatchReport {
             runs,
             first_seed,
             cells,
-            inconsistent,
+            overconfident,
+            conservative,
         }
     }
 }
@@ -91,7 +95,7 @@ impl Report for MismatchReport {
         writeln!(
             out,
             "mismatch: {} cells, {} runs each from seed {}; per estimator: end position \
-             error m (median), ATE m (median), mean NEES (* outside its 95 % bounds)\n",
+             error m (median), ATE m (median), mean NEES (* overconfident, ~ conservative)\n",
             self.cells.len(),
             self.runs,
             self.first_seed
@@ -113,12 +117,7 @@ impl Report for MismatchReport {
                 write!(out, "{:<42}", c.cell)?;
                 for (_, e) in &doc.estimators.0 {
                     let nees = e.nees.map_or("      -".to_string(), |n| {
-                        let mark = if (n.lower..=n.upper).contains(&n.mean) {
-                            ' '
-                        } else {
-                            '*'
-                        };
-                        format!("{:>7.2}{mark}", n.mean)
+                        format!("{:>7.2}{}", n.mean, n.mark())
                     });
                     write!(
                         out,
@@ -130,15 +129,16 @@ impl Report for MismatchReport {
             }
             writeln!(out)?;
         }
-        if self.inconsistent.is_empty() {
-            writeln!(out, "every filter consistent in every cell")
-        } else {
-            writeln!(
-                out,
-                "inconsistent ({}): {}",
-                self.inconsistent.len(),
-                self.inconsistent.join("; ")
-            )
+        for (what, list) in [
+            ("overconfident", &self.overconfident),
+            ("conservative", &self.conservative),
+        ] {
+            if list.is_empty() {
+                writeln!(out, "{what}: none")?;
+            } else {
+                writeln!(out, "{what} ({}): {}", list.len(), list.join("; "))?;
+            }
         }
+        Ok(())
     }
 }

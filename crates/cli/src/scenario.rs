@@ -183,12 +183,42 @@ impl From<odocab_eval::stats::Spread> for SpreadDoc {
     }
 }
 
-/// A mean NEES against its 95 % bounds.
+/// A mean NEES, the 95 % confidence interval of the expected NEES from the runs'
+/// spread, and the test's verdict.
 #[derive(Clone, Copy, Serialize)]
 pub struct NeesDoc {
     pub(crate) mean: f64,
     pub(crate) lower: f64,
     pub(crate) upper: f64,
+    pub(crate) spread: f64,
+    pub(crate) verdict: &'static str,
+}
+
+impl NeesDoc {
+    /// The table's mark: `*` overconfident, `~` conservative.
+    pub(crate) fn mark(&self) -> char {
+        match self.verdict {
+            "overconfident" => '*',
+            "conservative" => '~',
+            _ => ' ',
+        }
+    }
+}
+
+impl From<odocab_eval::NeesSummary> for NeesDoc {
+    fn from(n: odocab_eval::NeesSummary) -> NeesDoc {
+        NeesDoc {
+            mean: n.mean,
+            lower: n.lower,
+            upper: n.upper,
+            spread: n.spread,
+            verdict: match n.verdict() {
+                odocab_eval::Verdict::Consistent => "consistent",
+                odocab_eval::Verdict::Overconfident => "overconfident",
+                odocab_eval::Verdict::Conservative => "conservative",
+            },
+        }
+    }
 }
 
 /// One estimator over the runs (also `odocab sim --headless`'s).
@@ -226,11 +256,7 @@ impl EstimatorDocs {
                         ate_aligned_m: e.ate_aligned_m.into(),
                         rpe_pct: e.rpe_pct.into(),
                         rpe_deg: e.rpe_deg.into(),
-                        nees: e.nees.map(|n| NeesDoc {
-                            mean: n.mean,
-                            lower: n.lower,
-                            upper: n.upper,
-                        }),
+                        nees: e.nees.map(NeesDoc::from),
                     };
                     (e.name, doc)
                 })
@@ -253,16 +279,11 @@ impl EstimatorDocs {
             "p95",
             "ATE m",
             "RPE %",
-            "NEES mean [95 % bounds]"
+            "NEES mean [95 % interval]"
         )?;
         for (name, e) in &self.0 {
             let nees = e.nees.map_or("-".to_string(), |n| {
-                let mark = if n.mean >= n.lower && n.mean <= n.upper {
-                    " "
-                } else {
-                    "*"
-                };
-                format!("{:.2} [{:.2}, {:.2}]{mark}", n.mean, n.lower, n.upper)
+                format!("{:.2} [{:.2}, {:.2}]{}", n.mean, n.lower, n.upper, n.mark())
             });
             writeln!(
                 out,
@@ -366,7 +387,7 @@ impl ScenarioDoc {
         self.estimators.write_table(out)?;
         writeln!(
             out,
-            "(x, y, θ: signed medians over the runs; ATE, RPE: medians; * NEES outside its bounds)"
+            "(x, y, θ: signed medians over the runs; ATE, RPE: medians; NEES: * overconfident, ~ conservative beyond ×1.25)"
         )?;
         writeln!(out)
     }
@@ -422,7 +443,13 @@ pub fn run(args: &Args) -> Result<()> {
     let calibration_doc = CalibrationSummary::new(&args.vehicle.calibration, &drive, lab.as_ref());
     if let Some(grid) = &args.mismatch {
         let grid = crate::mismatch::load_grid(grid)?;
-        let base = crate::mismatch::base_table(args.vehicle.sim_config.as_deref())?;
+        let mut base = crate::mismatch::base_table(args.vehicle.sim_config.as_deref())?;
+        if args.vehicle.surveyed_start {
+            // Under the cells, so that a cell of its own start still draws one.
+            let start: toml::Table =
+                toml::from_str("heading_sigma_deg = 0.0\nposition_sigma_m = 0.0\n")?;
+            base.insert("start".into(), toml::Value::Table(start));
+        }
         let bar = crate::progress::bar(
             (grid.cells.len() * scenarios.len() * args.runs) as u64,
             "runs",

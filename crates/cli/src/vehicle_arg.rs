@@ -29,6 +29,11 @@ pub struct SimulatedVehicle {
     /// calibration file (docs/formats.md) written by `odocab calibrate …`/`odocab allan`.
     #[arg(long, default_value = "drive", value_name = "drive|nominal|FILE", value_parser = parse_method)]
     pub calibration: CalibrationMethod,
+    /// Start on a surveyed pose: the vehicle exactly at the nominal start, and the
+    /// estimators told so (1 mm, 0.01°), instead of put down by hand (the simulator's
+    /// `[start]`, 2° and 1 cm, which the estimators assume from their calibration).
+    #[arg(long)]
+    pub surveyed_start: bool,
 }
 
 /// How the estimators' calibration is obtained.
@@ -67,7 +72,12 @@ impl SimulatedVehicle {
 
     /// The simulator's settings of `--sim-config`.
     pub fn settings(&self) -> Result<SimSettings> {
-        load_sim_settings(self.sim_config.as_deref())
+        let settings = load_sim_settings(self.sim_config.as_deref())?;
+        Ok(if self.surveyed_start {
+            settings.with_surveyed_start()
+        } else {
+            settings
+        })
     }
 
     /// The estimators' calibration and, for `drive`, the lab's fits.
@@ -77,19 +87,23 @@ impl SimulatedVehicle {
         vehicle: &Vehicle,
         settings: &SimSettings,
     ) -> Result<(Calibration, Option<LabCalibration>)> {
-        Ok(match &self.calibration {
+        let (mut calibration, lab) = match &self.calibration {
             CalibrationMethod::Nominal => (Calibration::nominal(vehicle), None),
             CalibrationMethod::File(path) => (load_calibration(path, vehicle)?, None),
             CalibrationMethod::Drive => {
                 let lab = drive.lab(vehicle, settings, self.wheel_law)?;
                 (lab.calibration.clone(), Some(lab))
             }
-        })
+        };
+        if self.surveyed_start {
+            calibration.start = odocab_eval::filter::StartPrior::SURVEYED;
+        }
+        Ok((calibration, lab))
     }
 }
 
 /// What a recording keeps of these flags: the vehicle, the simulator's settings and the
-/// calibration, each as given (a file's text), and the wheel law.
+/// calibration, each as given (a file's text), the wheel law and a surveyed start.
 pub fn describe(
     v: &SimulatedVehicle,
     config: &mut std::collections::BTreeMap<String, String>,
@@ -117,6 +131,9 @@ pub fn describe(
         CalibrationMethod::File(path) => text(path)?,
     };
     config.insert("calibration".into(), calibration);
+    if v.surveyed_start {
+        config.insert("start".into(), "surveyed".into());
+    }
     Ok(())
 }
 

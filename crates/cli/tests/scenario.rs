@@ -169,21 +169,22 @@ fn bad_inputs_exit_2_with_one_line() {
 }
 
 #[test]
-fn a_mismatch_campaign_reports_each_cell_and_flags_the_inconsistent() {
+fn a_mismatch_campaign_reports_each_cell_and_flags_the_overconfident() {
     let dir = std::env::temp_dir().join(format!("odocab-mismatch-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("dir");
     let grid = dir.join("grid.toml");
     std::fs::write(
         &grid,
-        "[[cell]]\nname = \"as calibrated\"\n\n[[cell]]\nname = \"gyro scale +2 %\"\nsim.gyro.scale_mv_per_deg_s = -22.848\n",
+        "[[cell]]\nname = \"as calibrated\"\n\n[[cell]]\nname = \"tyre radii +3 %\"\nsim.wheels.radius_bias = 0.03\n",
     )
     .expect("written");
     let grid = grid.to_string_lossy().into_owned();
     let doc = json(&[
         "scenario",
-        "circles50",
+        "straight50",
         "--runs",
-        "2",
+        "4",
+        "--surveyed-start",
         "--mismatch",
         &grid,
         "--json",
@@ -195,25 +196,25 @@ fn a_mismatch_campaign_reports_each_cell_and_flags_the_inconsistent() {
             .as_f64()
             .expect("end error")
     };
-    // The lab calibrated the gyro at its shipped scale: 2 % off in the runs, `ekf`'s
-    // heading drifts in the turns and it says so, inconsistent.
+    // The lab calibrated the shipped tyres: 3 % larger in the runs (ten times what
+    // `ekf` allows for), it runs 1.5 m long and its NEES test says so, overconfident.
     assert!(
         ekf_end(&cells[1]) > 3.0 * ekf_end(&cells[0]),
         "{} {}",
         ekf_end(&cells[1]),
         ekf_end(&cells[0])
     );
-    let flagged: Vec<&str> = doc["inconsistent"]
+    let flagged: Vec<&str> = doc["overconfident"]
         .as_array()
         .expect("list")
         .iter()
         .filter_map(|v| v.as_str())
         .collect();
     assert!(
-        flagged.contains(&"gyro scale +2 % / circles50 / ekf"),
+        flagged.contains(&"tyre radii +3 % / straight50 / ekf"),
         "{flagged:?}"
     );
-    // The oracle is told the true gyro: consistent in both.
+    // The oracle is told the true radii: not overconfident in either.
     assert!(
         !flagged.iter().any(|f| f.ends_with("ekf-oracle")),
         "{flagged:?}"

@@ -113,7 +113,7 @@ mod tests {
         let s = scenario("straight50").expect("shipped");
         let run = record_run(
             &cycab,
-            &SimSettings::default(),
+            &SimSettings::default().with_surveyed_start(),
             WheelLaw::Separate,
             s,
             3,
@@ -123,7 +123,7 @@ mod tests {
         assert!(run.truth_has_heading);
         let first = run.truth[0];
         let last = run.truth[run.truth.len() - 1];
-        // At rest at the start, the prism is 0.5 m ahead of R along the start heading.
+        // At rest at the nominal start, the prism is 0.5 m ahead of R along its heading.
         assert!(
             (first.x_m - (0.5 * first.theta_rad.cos())).abs() < 1e-9,
             "{first:?}"

@@ -97,6 +97,7 @@ impl CalibrationDrive {
             let file = CalibrationFile {
                 gyro: Some(g.section.clone()),
                 odometry: None,
+                start: None,
             };
             calibration = file.apply(&calibration)?;
         }

@@ -14,7 +14,8 @@
 //!   results independent of the thread count.
 //! - [`end_error`]: the seed's measure, estimate minus truth at the end of a run.
 //! - [`metrics`]: ATE, RPE per distance and NEES of each run, sampled at 10 Hz, and
-//!   the NEES mean over runs against its chi-square bounds.
+//!   the NEES test over runs (the interval of its expectation from the runs' spread
+//!   against a tolerance band).
 //! - [`stats`] and [`report`]: medians and 95th percentiles over runs.
 //! - [`mismatch`]: grids of simulated vehicles that differ from what the estimators
 //!   were told, for mismatch campaigns.
@@ -35,7 +36,7 @@ pub mod stats;
 pub use calibration_drive::CalibrationDrive;
 pub use end_error::EndError;
 pub use error::{EvalError, Result};
-pub use metrics::{NeesSummary, RunMetrics};
+pub use metrics::{NeesSummary, RunMetrics, Verdict};
 pub use odocab_calib as calib;
 pub use odocab_filter as filter;
 pub use odocab_sim as sim;

@@ -1,5 +1,5 @@
 //! Trajectory metrics of one run, sampled along it: ATE (RMS position error over the
-//! run, as it is: every estimator starts at the true pose), the same after the rigid
+//! run, as it is: a start put down by hand is part of it), the same after the rigid
 //! motion that best lays the estimate on the truth (evo's `--align`), RPE per distance
 //! (the error of the estimated motion over each stretch of true path of
 //! [`RPE_DISTANCE_M`], RMS: its translation as a percentage of the stretch, its rotation
@@ -146,17 +146,44 @@ impl Track {
     }
 }
 
-/// Mean NEES over runs with its two-sided 95 % bounds: each run's time-averaged NEES of
-/// a 3-dof error has mean 3 for a consistent filter and no more spread than χ²₃, so the
-/// mean over R runs lies in [χ²_{3R}(0.025), χ²_{3R}(0.975)] / R with at least 95 %.
+/// How far a filter's covariance may be from its errors' before the NEES test calls it
+/// inconsistent: a factor 1.25 (its σ within ±12 %), in either direction.
+pub const NEES_TOLERANCE: f64 = 1.25;
+/// The NEES a consistent filter of (x, y, θ) has on average: the error's dimension.
+pub const NEES_EXPECTED: f64 = 3.0;
+
+/// What the NEES test found (`docs/estimation.md`, "Consistency").
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Verdict {
+    /// The expected NEES may lie within [`NEES_TOLERANCE`] of 3.
+    Consistent,
+    /// The expected NEES is above 3 × [`NEES_TOLERANCE`] with 95 % confidence: the
+    /// filter claims to know more than it does.
+    Overconfident,
+    /// The expected NEES is below 3 / [`NEES_TOLERANCE`] with 95 % confidence: it
+    /// claims to know less than it does (safe, but it wastes its measurements).
+    Conservative,
+}
+
+/// The NEES of one estimator over runs, and the test of its consistency.
+///
+/// Each run's time average of the NEES is one value; the runs are independent, so the
+/// expected NEES has the 95 % confidence interval mean ± t₀.₉₇₅(R − 1)·s/√R from their
+/// empirical spread s (Student's t). A run's samples are correlated in time, so its
+/// average is neither one χ²₃ draw (spread √6 = 2.45, the bounds this replaces, far too
+/// wide) nor 3·T independent ones: the empirical spread is what the runs really show.
+/// The verdict compares the interval with the tolerance band 3 ×/÷ [`NEES_TOLERANCE`].
+/// A single run has no spread: its interval is the χ²₃ one of the single draw.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct NeesSummary {
     /// Mean over runs.
     pub mean: f64,
-    /// Lower 95 % bound.
+    /// Lower end of the expected NEES's 95 % confidence interval.
     pub lower: f64,
-    /// Upper 95 % bound.
+    /// Upper end.
     pub upper: f64,
+    /// Standard deviation of the per-run averages (NaN for one run).
+    pub spread: f64,
 }
 
 impl NeesSummary {
@@ -166,19 +193,66 @@ impl NeesSummary {
         if r == 0 {
             return None;
         }
-        let dof = 3 * r;
-        let lower = odocab_filter::chi_square_quantile(dof, 0.025).ok()? / r as f64;
-        let upper = odocab_filter::chi_square_quantile(dof, 0.975).ok()? / r as f64;
+        let mean = per_run.iter().sum::<f64>() / r as f64;
+        if r == 1 {
+            // The value is (c/3)·χ²₃ for an expected NEES c.
+            let lower = 3.0 * mean / odocab_filter::chi_square_quantile(3, 0.975).ok()?;
+            let upper = 3.0 * mean / odocab_filter::chi_square_quantile(3, 0.025).ok()?;
+            return Some(NeesSummary {
+                mean,
+                lower,
+                upper,
+                spread: f64::NAN,
+            });
+        }
+        let var = per_run.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (r - 1) as f64;
+        let half = student_t_975(r - 1) * (var / r as f64).sqrt();
         Some(NeesSummary {
-            mean: per_run.iter().sum::<f64>() / r as f64,
-            lower,
-            upper,
+            mean,
+            lower: mean - half,
+            upper: mean + half,
+            spread: var.sqrt(),
         })
     }
 
-    /// Whether the mean lies inside the bounds.
+    /// The test's verdict.
+    pub fn verdict(&self) -> Verdict {
+        if self.lower > NEES_EXPECTED * NEES_TOLERANCE {
+            Verdict::Overconfident
+        } else if self.upper < NEES_EXPECTED / NEES_TOLERANCE {
+            Verdict::Conservative
+        } else {
+            Verdict::Consistent
+        }
+    }
+
+    /// Whether the verdict is [`Verdict::Consistent`].
     pub fn consistent(&self) -> bool {
-        (self.lower..=self.upper).contains(&self.mean)
+        self.verdict() == Verdict::Consistent
+    }
+}
+
+/// Student's t quantile at 0.975 for `dof` degrees of freedom: the table's values to 9,
+/// the Cornish–Fisher expansion about the normal's 1.959964 beyond (within 1.3e-5 of
+/// the tables from 10 on).
+pub fn student_t_975(dof: usize) -> f64 {
+    const TABLE: [f64; 9] = [
+        12.706_205, 4.302_653, 3.182_446, 2.776_445, 2.570_582, 2.446_912, 2.364_624, 2.306_004,
+        2.262_157,
+    ];
+    match dof {
+        0 => f64::NAN,
+        1..=9 => TABLE[dof - 1],
+        _ => {
+            let z: f64 = 1.959_963_985;
+            let n = dof as f64;
+            let (z3, z5, z7, z9) = (z.powi(3), z.powi(5), z.powi(7), z.powi(9));
+            z + (z3 + z) / (4.0 * n)
+                + (5.0 * z5 + 16.0 * z3 + 3.0 * z) / (96.0 * n * n)
+                + (3.0 * z7 + 19.0 * z5 + 17.0 * z3 - 15.0 * z) / (384.0 * n.powi(3))
+                + (79.0 * z9 + 776.0 * z7 + 1482.0 * z5 - 1920.0 * z3 - 945.0 * z)
+                    / (92160.0 * n.powi(4))
+        }
     }
 }
 
@@ -263,14 +337,59 @@ mod tests {
     }
 
     #[test]
-    fn nees_bounds_for_fifty_runs() {
-        let s = NeesSummary::of(&[3.0; 50]).expect("runs");
-        // χ²_150(0.025)/50 = 2.360, χ²_150(0.975)/50 = 3.716 (Wilson–Hilferty).
-        assert!(
-            (s.lower - 2.360).abs() < 0.01 && (s.upper - 3.716).abs() < 0.01,
-            "{s:?}"
-        );
-        assert!(s.consistent());
+    fn student_t_matches_the_tables() {
+        // Fisher and Yates' table, two-sided 95 % (the expansion's range).
+        for (dof, t) in [
+            (10, 2.228_139),
+            (15, 2.131_450),
+            (19, 2.093_024),
+            (29, 2.045_230),
+            (49, 2.009_575),
+            (1000, 1.962_339),
+        ] {
+            let got = student_t_975(dof);
+            assert!((got - t).abs() < 2e-5, "{dof}: {got} vs {t}");
+        }
+        assert_eq!(student_t_975(4), 2.776_445);
+        assert!(student_t_975(0).is_nan());
+    }
+
+    #[test]
+    fn the_interval_follows_the_runs_spread() {
+        // Mean 3, s = 1 over 20 runs: 3 ± 2.093/√20 = 3 ± 0.468.
+        let runs: Vec<f64> = (0..20)
+            .map(|i| if i % 2 == 0 { 2.0 } else { 4.0 } * 1.0)
+            .collect();
+        let s = NeesSummary::of(&runs).expect("runs");
+        let sd = (20.0f64 / 19.0).sqrt();
+        assert!((s.spread - sd).abs() < 1e-12, "{s:?}");
+        let half = 2.093_024 * sd / 20f64.sqrt();
+        assert!((s.upper - 3.0 - half).abs() < 1e-3 && (3.0 - s.lower - half).abs() < 1e-3);
+        assert_eq!(s.verdict(), Verdict::Consistent);
         assert_eq!(NeesSummary::of(&[]), None);
+    }
+
+    #[test]
+    fn the_verdict_needs_the_interval_outside_the_tolerance() {
+        let at = |mean: f64, spread: f64| {
+            let runs: Vec<f64> = (0..20)
+                .map(|i| mean + if i % 2 == 0 { -spread } else { spread })
+                .collect();
+            NeesSummary::of(&runs).expect("runs").verdict()
+        };
+        // 3.75 is the band's top: 4.0 ± 0.24 lies above it, 4.0 ± 1.2 does not.
+        assert_eq!(at(4.0, 0.5), Verdict::Overconfident);
+        assert_eq!(at(4.0, 2.5), Verdict::Consistent);
+        assert_eq!(at(2.0, 0.3), Verdict::Conservative);
+        assert_eq!(at(3.3, 0.3), Verdict::Consistent);
+        // One run: the value is (c/3)·χ²₃, so c lies within 0.32 to 13.9 times it.
+        assert_eq!(
+            NeesSummary::of(&[3.0]).expect("run").verdict(),
+            Verdict::Consistent
+        );
+        assert_eq!(
+            NeesSummary::of(&[40.0]).expect("run").verdict(),
+            Verdict::Overconfident
+        );
     }
 }

@@ -7,19 +7,23 @@
 use crate::error::{EvalError, Result};
 use odocab_filter::{
     with_wheel_radii, Calibration, Estimator, GyroEkf, ModelEkf, OdometryEstimator, SeedEkf,
+    StartPrior,
 };
 use odocab_model::{Pose2, Vehicle, WheelLaw};
 use odocab_sim::{SimSettings, Simulator};
 
 /// The oracle's prior on the gyro's bias: known to 0.01 °/s (it still walks).
 const ORACLE_BIAS_SIGMA_DEG_S: f64 = 0.01;
+/// The oracle's prior on the gyro's scale: its true characteristic, to 0.01 %.
+const ORACLE_GYRO_SCALE_SIGMA: f64 = 1e-4;
 /// The oracle's prior on the distance scale: the true radii leave only the ground's
 /// bumps and the tyres' slip, 0.05 %.
 const ORACLE_SCALE_SIGMA: f64 = 5e-4;
 
-/// A fresh instance of every estimator on `sim`'s run, all given `calibration` (but
-/// `ekf-oracle`, given the truth), starting at the run's true start pose (each run gets
-/// its own; the vector is built once per run, outside the 500 Hz loop).
+/// A fresh instance of every estimator on `sim`'s run, all given `calibration` and
+/// starting at the run's nominal start, as uncertain as `calibration.start` says (but
+/// `ekf-oracle`, given the truth and the true start as if surveyed). Each run gets its own; the
+/// vector is built once per run, outside the 500 Hz loop.
 pub fn estimators(calibration: &Calibration, sim: &Simulator) -> Result<Vec<Box<dyn Estimator>>> {
     build_all(&setups(calibration, sim)?)
 }
@@ -46,19 +50,23 @@ pub struct Setup {
 
 /// The estimators of [`estimators`], unbuilt.
 pub fn setups(calibration: &Calibration, sim: &Simulator) -> Result<Vec<Setup>> {
-    let start = sim.truth().pose;
+    let start = sim.nominal_start();
     let oracle = oracle_calibration(sim.vehicle(), sim)?;
     let setup = |name, calibration: &Calibration| Setup {
         name,
         calibration: calibration.clone(),
         start,
     };
+    let oracle = Setup {
+        start: sim.truth().pose,
+        ..setup("ekf-oracle", &oracle)
+    };
     Ok(vec![
         setup("odometry", calibration),
         setup("seed-ekf", calibration),
         setup("model-ekf", calibration),
         setup("ekf", calibration),
-        setup("ekf-oracle", &oracle),
+        oracle,
     ])
 }
 
@@ -83,7 +91,7 @@ pub fn build(name: &str, calibration: &Calibration, start: Pose2) -> Result<Box<
 }
 
 /// `ekf`'s calibration with the simulator's truth: the true rolling radii, the gyro's
-/// true characteristic and its turn-on bias.
+/// true characteristic and its turn-on bias, the start surveyed.
 pub fn oracle_calibration(vehicle: &Vehicle, sim: &Simulator) -> Result<Calibration> {
     let mut radii = vehicle.per_wheel(|w| w.radius_m);
     for (w, state) in vehicle.wheels().iter().zip(sim.wheels()) {
@@ -95,6 +103,8 @@ pub fn oracle_calibration(vehicle: &Vehicle, sim: &Simulator) -> Result<Calibrat
         gyro_bias_rad_s: sim.truth().gyro_bias_rad_s,
         gyro_bias_sigma_rad_s: ORACLE_BIAS_SIGMA_DEG_S.to_radians(),
         scale_sigma: ORACLE_SCALE_SIGMA,
+        gyro_scale_sigma: ORACLE_GYRO_SCALE_SIGMA,
+        start: StartPrior::SURVEYED,
         ..Calibration::nominal(vehicle)
     })
 }

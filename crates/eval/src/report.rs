@@ -25,7 +25,7 @@ pub struct EstimatorSummary {
     pub rpe_pct: Spread,
     /// RPE, RMS rotation error per 5 m of path, °.
     pub rpe_deg: Spread,
-    /// Mean NEES over runs with its 95 % bounds; `None` without covariance.
+    /// Mean NEES over runs with its test; `None` without covariance.
     pub nees: Option<NeesSummary>,
 }
 

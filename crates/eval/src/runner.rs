@@ -6,7 +6,7 @@ use crate::metrics::{RunMetrics, Track};
 use crate::registry::estimators;
 use odocab_filter::{Calibration, Estimator};
 use odocab_model::{ActuatorCommand, DriveCommand, Pose2, SensorFrame, Vehicle, WheelLaw};
-use odocab_sim::{Scenario, Script, SimSettings, Simulator, Truth};
+use odocab_sim::{Scenario, Script, SimSettings, Simulator, Truth, ALIGN_S};
 
 /// What to run: a vehicle, the simulator's settings, a wheel law, a scenario, and what
 /// the estimators are told of the vehicle.
@@ -74,9 +74,10 @@ pub trait RunObserver {
 pub type ObserverFactory<'a> = dyn Fn(u64) -> Result<Option<Box<dyn RunObserver>>> + Sync + 'a;
 
 impl Experiment<'_> {
-    /// The scenario's script for this vehicle.
+    /// The scenario's script for this vehicle, after [`ALIGN_S`] at rest for the
+    /// estimators to align.
     pub fn script(&self) -> Result<Script> {
-        Ok(self.scenario.script(self.vehicle)?)
+        Ok(self.scenario.script_aligned(self.vehicle, ALIGN_S)?)
     }
 
     /// One run with `seed`.

@@ -38,5 +38,9 @@ fn on_the_default_ground_the_scale_is_found_to_a_hundredth_of_a_percent() {
     // Across the track the runs wander by decimetres (each run's own tyres), along it
     // by millimetres: the two weights differ.
     assert!(fit.cross_sigma_m > 10.0 * fit.along_sigma_m, "{fit:?}");
-    assert!(calibration.scale_sigma < 3e-4, "{calibration:?}");
+    // The estimators' prior: the fit's σ with what the radii may drift since.
+    let prior = fit
+        .scale_sigma()
+        .hypot(odocab_eval::calib::odometry::DEFAULT_SCALE_DRIFT);
+    assert_eq!(calibration.scale_sigma, prior);
 }

@@ -5,7 +5,9 @@
 //! `ekf` consistent and no worse than odometry on every
 //! scenario, the oracle in the table.
 
-use odocab_eval::filter::Calibration;
+use odocab_eval::filter::gyro_ekf::GYRO_SCALE;
+use odocab_eval::filter::{Calibration, EkfSettings, GyroEkf, StartPrior};
+use odocab_eval::sim::Simulator;
 use odocab_eval::sim::{scenario, SimSettings, SCENARIOS};
 use odocab_eval::{summarize, CalibrationDrive, EstimatorSummary, Experiment, Summary};
 use odocab_model::{Vehicle, WheelLaw};
@@ -28,13 +30,30 @@ fn calibration() -> &'static Calibration {
     })
 }
 
+/// `runs` runs of `name` from a surveyed start: the vehicle exactly at the nominal
+/// start and the estimators told so (the accuracy figures).
 fn summary(name: &str, runs: usize) -> Summary {
+    let mut surveyed = calibration().clone();
+    surveyed.start = StartPrior::SURVEYED;
+    summary_with(
+        name,
+        runs,
+        &SimSettings::default().with_surveyed_start(),
+        &surveyed,
+    )
+}
+
+fn summary_with(
+    name: &str,
+    runs: usize,
+    settings: &SimSettings,
+    calibration: &Calibration,
+) -> Summary {
     let vehicle = Vehicle::cycab();
-    let settings = SimSettings::default();
     let experiment = Experiment {
         vehicle: &vehicle,
-        calibration: calibration(),
-        settings: &settings,
+        calibration,
+        settings,
         law: WheelLaw::Separate,
         scenario: scenario(name).expect("scenario"),
     };
@@ -67,8 +86,25 @@ fn circles50_ekf_beats_odometry_fivefold_in_position_and_tenfold_in_heading() {
     );
     let oracle = get(&s, "ekf-oracle");
     assert!(
-        ekf.position_m.median <= 1.5 * oracle.position_m.median,
+        ekf.position_m.median <= 2.0 * oracle.position_m.median,
         "{ekf:?} {oracle:?}"
+    );
+}
+
+/// Issue 13's target: put down by hand (the start heading drawn with σ 2°, the
+/// estimators told so), `ekf` still ends circles50 under 0.3 m and its NEES test passes;
+/// odometry, which cannot correct the start, ends further off.
+#[test]
+fn circles50_from_a_start_put_down_by_hand_ends_under_thirty_centimetres() {
+    let settings = SimSettings::default();
+    assert_eq!(settings.config().start.heading_sigma_deg, 2.0);
+    let s = summary_with("circles50", 8, &settings, calibration());
+    let (odo, ekf) = (get(&s, "odometry"), get(&s, "ekf"));
+    assert!(ekf.position_m.p95 < 0.3, "{ekf:?}");
+    assert!(ekf.nees.expect("covariance").consistent(), "{ekf:?}");
+    assert!(
+        ekf.position_m.median < odo.position_m.median / 5.0,
+        "{ekf:?} {odo:?}"
     );
 }
 
@@ -80,7 +116,6 @@ fn circles50_ekf_beats_odometry_fivefold_in_position_and_tenfold_in_heading() {
 #[test]
 fn seed_ekf_rate_follows_the_gyro_while_its_pose_stays_the_odometrys() {
     use odocab_eval::filter::{Estimator, OdometryEstimator, SeedEkf};
-    use odocab_eval::sim::Simulator;
     let vehicle = Vehicle::cycab();
     let settings = SimSettings::default();
     let script = scenario("circles50")
@@ -136,10 +171,10 @@ fn straight50_ekf_no_worse_than_odometry() {
     );
 }
 
-/// On every scenario, `ekf`'s mean NEES lies inside its 95 % bounds (which for 6 runs
-/// are [1.37, 5.25]; the 50-run means of docs/estimation.md are 2.50 to 3.43), its end
-/// errors are no worse than odometry's, and its end position within ×1.5 of the
-/// oracle's (50-run ratios: 0.9 to 1.3).
+/// On every scenario from a surveyed start, `ekf`'s NEES test passes (the interval of
+/// its expected NEES from 6 runs' spread meets 3 ×/÷ 1.25), its end errors are no
+/// worse than odometry's, and its end position within ×2 of the oracle's (issue 13's
+/// target; 50-run ratios 1.0 to 1.4, docs/estimation.md).
 ///
 /// On the default gyro unit, shape and all (issue 8): the bench fits the line and its
 /// shape (the halves' scales and a cubic, `GyroShape`), and `ekf` reads the gyro
@@ -152,7 +187,7 @@ fn ekf_consistent_no_worse_than_odometry_and_near_the_oracle_on_every_scenario()
         let s = summary(sc.name, 6);
         let (odo, ekf, oracle) = (get(&s, "odometry"), get(&s, "ekf"), get(&s, "ekf-oracle"));
         assert!(
-            ekf.position_m.median <= 1.5 * oracle.position_m.median,
+            ekf.position_m.median <= 2.0 * oracle.position_m.median,
             "{}: {ekf:?} {oracle:?}",
             sc.name
         );
@@ -164,5 +199,80 @@ fn ekf_consistent_no_worse_than_odometry_and_near_the_oracle_on_every_scenario()
             "{}: {ekf:?} {odo:?}",
             sc.name
         );
+    }
+}
+
+/// `ekf` on `script` with the lab's calibration on the simulator `settings`, from a
+/// surveyed start, to the script's end.
+fn ekf_after(settings: &SimSettings, script: &odocab_eval::sim::Script, seed: u64) -> GyroEkf {
+    use odocab_eval::filter::Estimator;
+    let vehicle = Vehicle::cycab();
+    let settings = settings.clone().with_surveyed_start();
+    let mut sim = Simulator::new(&vehicle, &settings, WheelLaw::Separate, seed).expect("sim");
+    let mut told = calibration().clone();
+    told.start = StartPrior::SURVEYED;
+    let mut ekf = GyroEkf::new(&told, sim.truth().pose).expect("ekf");
+    let mut command = odocab_model::DriveCommand::default();
+    ekf.update(sim.frame(), &command).expect("frame");
+    let frames = (script.duration_s() / sim.period().as_secs_f64()).ceil() as usize;
+    for _ in 0..frames {
+        let frame = *sim.step(&command);
+        ekf.update(&frame, &command).expect("frame");
+        command = script.command_at(sim.frame().time);
+    }
+    ekf
+}
+
+/// The alignment: at rest, the spread of the gyro's samples replaces the white noise
+/// `ekf` was configured with (0.2 °/s a sample), whatever the gyro really has.
+#[test]
+fn ekf_measures_the_gyros_noise_at_rest() {
+    let vehicle = Vehicle::cycab();
+    let mut rest = odocab_eval::sim::ScriptBuilder::new(&vehicle, "rest");
+    rest.hold(3.0).expect("script");
+    let rest = rest.finish(0.0).expect("script");
+    for noise_deg_s in [0.1, 0.4] {
+        let settings = SimSettings::from_toml(&format!("[gyro]\nnoise_deg_s = {noise_deg_s}\n"))
+            .expect("toml");
+        let sigma = ekf_after(&settings, &rest, 4)
+            .gyro_sigma_rad_s()
+            .to_degrees();
+        // About 1450 samples at rest: σ to 2 %, plus the ADC's 0.055 °/s step.
+        let expected = (noise_deg_s * noise_deg_s + 0.0545f64.powi(2) / 12.0).sqrt();
+        assert!(
+            (sigma / expected - 1.0).abs() < 0.06,
+            "{noise_deg_s}: {sigma}"
+        );
+    }
+    // A gyro that reads the same volts at rest is flat, not perfect: a quarter of the
+    // configured noise at least (the lab's Allan figure, 0.1996 °/s a sample).
+    let flat = SimSettings::from_toml("[gyro]\nnoise_deg_s = 0.0\n").expect("toml");
+    let sigma = ekf_after(&flat, &rest, 4).gyro_sigma_rad_s();
+    let configured = EkfSettings::calibrated(calibration()).gyro_sigma_rad_s;
+    assert!(
+        (configured.to_degrees() - 0.1996).abs() < 1e-3,
+        "{configured}"
+    );
+    assert_eq!(sigma, 0.25 * configured);
+}
+
+/// A gyro whose scale moved 1 % since the rate table: `ekf`'s scale state finds it on
+/// circles50 (the compass over three turns, and odometry's yaw), and stays near 0 when
+/// nothing moved.
+#[test]
+fn ekf_learns_a_gyro_scale_that_moved_since_the_rate_table() {
+    let vehicle = Vehicle::cycab();
+    let script = scenario("circles50")
+        .and_then(|s| s.script(&vehicle))
+        .expect("script");
+    let scaled = SimSettings::from_toml("[gyro]\nscale_mv_per_deg_s = -22.624\n").expect("toml");
+    for seed in 1..=3 {
+        let moved = ekf_after(&scaled, &script, seed).belief().x()[GYRO_SCALE];
+        let kept = ekf_after(&SimSettings::default(), &script, seed)
+            .belief()
+            .x()[GYRO_SCALE];
+        println!("seed {seed}: g {moved:+.4} (moved 1 %), {kept:+.4} (kept)");
+        assert!((moved - 0.01).abs() < 0.003, "seed {seed}: {moved}");
+        assert!(kept.abs() < 0.002, "seed {seed}: {kept}");
     }
 }

@@ -5,7 +5,7 @@
 use odocab_eval::calib::CalibrationFile;
 use odocab_eval::calibration_drive::GyroBench;
 use odocab_eval::filter::{
-    chi_square_quantile, Calibration, Estimator, GyroEkf, OdometryEstimator,
+    chi_square_quantile, Calibration, Estimator, GyroEkf, OdometryEstimator, StartPrior,
 };
 use odocab_eval::metrics::nees;
 use odocab_eval::sim::{
@@ -17,11 +17,12 @@ use std::sync::OnceLock;
 /// The simulator's settings: the default ones with a linear gyro unit (the default
 /// unit's scale error, misalignment and null offset, without its asymmetry and
 /// nonlinearity, which `ekf` does not model: with them it is not consistent on
-/// circles50 even without a fault; see tests/estimators.rs).
+/// circles50 even without a fault; see tests/estimators.rs), from a surveyed start (the
+/// faults, not the start, are under test).
 fn settings() -> SimSettings {
     let mut c = SimConfig::default();
     c.gyro = c.gyro.linear();
-    c.check().expect("valid settings")
+    c.check().expect("valid settings").with_surveyed_start()
 }
 
 /// `ekf`'s calibration: the nominal radii, as the seed had them, and the gyro unit as
@@ -36,8 +37,12 @@ fn calibration() -> &'static Calibration {
         CalibrationFile {
             gyro: Some(bench.section),
             odometry: None,
+            start: None,
         }
-        .apply(&Calibration::nominal(&Vehicle::cycab()))
+        .apply(&Calibration {
+            start: StartPrior::SURVEYED,
+            ..Calibration::nominal(&Vehicle::cycab())
+        })
         .expect("gyro section applies")
     })
 }

@@ -124,6 +124,7 @@ fn the_benchs_shape_corrects_each_units_line() {
         let file = CalibrationFile {
             gyro: Some(fit.section.clone()),
             odometry: None,
+            start: None,
         };
         let shaped = file
             .apply(&Calibration::nominal(&Vehicle::cycab()))

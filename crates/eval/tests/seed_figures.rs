@@ -3,15 +3,19 @@
 //! clearly worse on circles50. Fixed seeds, so the figures are exact and never flake;
 //! `odocab scenario straight50` / `circles50` print the same numbers.
 
-use odocab_eval::filter::Calibration;
+use odocab_eval::filter::{Calibration, StartPrior};
 use odocab_eval::sim::{scenario, SimSettings};
 use odocab_eval::{summarize, EstimatorSummary, Experiment};
 use odocab_model::{Vehicle, WheelLaw};
 
 fn odometry(name: &str, law: WheelLaw) -> EstimatorSummary {
     let vehicle = Vehicle::cycab();
-    let settings = SimSettings::default();
-    let nominal = Calibration::nominal(&vehicle);
+    // The seed measured its end errors from a start on a mark.
+    let settings = SimSettings::default().with_surveyed_start();
+    let nominal = Calibration {
+        start: StartPrior::SURVEYED,
+        ..Calibration::nominal(&vehicle)
+    };
     let experiment = Experiment {
         vehicle: &vehicle,
         calibration: &nominal,

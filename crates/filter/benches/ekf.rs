@@ -2,7 +2,8 @@
 //! scalar measurement, against the same step written with heap-allocated `DMatrix`
 //! (the textbook way, and what a dynamically-sized filter library does), in the same run.
 //!
-//! The Joseph form's covariance update, through I − KH against its rank-1 form.
+//! The Joseph form's covariance update, through I − KH against its rank-1 form; the
+//! time update of a 9-state filter through the full F P Fᵀ against its pose-rows form.
 //!
 //! `cargo bench -p odocab-filter --bench ekf`
 
@@ -135,5 +136,45 @@ fn joseph_update(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, ekf_step, joseph_update);
+/// The time update of `ekf`'s 9 states, whose F is the identity but in the pose's three
+/// rows: the full F P Fᵀ (the code before) against the product in that structure
+/// (`Ekf::predict_top_rows`), in the same run, on the same F and P.
+fn predict_structure(c: &mut Criterion) {
+    const N: usize = 9;
+    let l = SMatrix::<f64, N, N>::from_fn(|i, j| ((i * 5 + j * 3) % 7) as f64 * 0.01);
+    let p = l * l.transpose() + SMatrix::<f64, N, N>::identity() * 1e-3;
+    let top = SMatrix::<f64, 3, N>::from_fn(|i, j| match (i, j) {
+        (i, j) if i == j => 1.0,
+        (0, 2) => -0.003,
+        (1, 2) => 0.002,
+        (_, 3) => 0.002,
+        (_, j) if j > 3 => 1e-4 * j as f64,
+        _ => 0.0,
+    });
+    let mut f = SMatrix::<f64, N, N>::identity();
+    f.fixed_view_mut::<3, N>(0, 0).copy_from(&top);
+    let q = SMatrix::<f64, N, N>::identity() * 1e-8;
+    let Ok(start) = Gaussian::new(SVector::<f64, N>::zeros(), p) else {
+        return;
+    };
+    let x = *start.x();
+    let mut group = c.benchmark_group("predict_9_states");
+    group.bench_function("full F P F^T (before)", |b| {
+        b.iter(|| {
+            let mut ekf = Ekf::new(start);
+            let _ = ekf.predict(x, black_box(&f), black_box(&q));
+            black_box(ekf)
+        })
+    });
+    group.bench_function("pose rows only (now)", |b| {
+        b.iter(|| {
+            let mut ekf = Ekf::new(start);
+            let _ = ekf.predict_top_rows(x, black_box(&top), black_box(&q));
+            black_box(ekf)
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, ekf_step, joseph_update, predict_structure);
 criterion_main!(benches);

@@ -32,6 +32,45 @@ pub struct Calibration {
     /// The seed's odometry noise constants, when a fit's residuals measured them
     /// (`odocab calibrate odometry`); the seed's own values otherwise.
     pub odometry_noise: Option<OdometryNoise>,
+    /// Prior standard deviation of the gyro's scale error at the run: what the scale
+    /// may have changed since the rate table (temperature, supply), dimensionless.
+    #[serde(default = "default_gyro_scale_sigma")]
+    pub gyro_scale_sigma: f64,
+    /// How well the start pose is known.
+    #[serde(default)]
+    pub start: StartPrior,
+}
+
+/// How well the start pose is known: the vehicle put down on a mark by hand.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StartPrior {
+    /// Standard deviation of the start heading, rad.
+    pub heading_sigma_rad: f64,
+    /// Standard deviation of the start position, per axis, m.
+    pub position_sigma_m: f64,
+}
+
+impl StartPrior {
+    /// A surveyed start: 1 mm and 0.01°. Never exactly zero, which would leave the
+    /// covariance singular while the vehicle stands.
+    pub const SURVEYED: StartPrior = StartPrior {
+        heading_sigma_rad: 0.01 * std::f64::consts::PI / 180.0,
+        position_sigma_m: 0.001,
+    };
+}
+
+impl Default for StartPrior {
+    /// 2° in heading and 1 cm in position: a vehicle lined up by eye on a mark.
+    fn default() -> StartPrior {
+        StartPrior {
+            heading_sigma_rad: DEFAULT_START_HEADING_SIGMA_DEG.to_radians(),
+            position_sigma_m: DEFAULT_START_POSITION_SIGMA_M,
+        }
+    }
+}
+
+fn default_gyro_scale_sigma() -> f64 {
+    DEFAULT_GYRO_SCALE_SIGMA
 }
 
 /// φ = gain·reading + offset: what a steering sensor's reading stands for.
@@ -86,6 +125,16 @@ pub const DEFAULT_SCALE_SIGMA: f64 = 0.0015;
 /// 0.95 m track gives 1.5 mrad/m).
 pub const DEFAULT_CURVATURE_SIGMA_RAD_M: f64 = 0.002;
 
+/// Default prior on the gyro's scale at the run: 1 %. A rate table measures the scale at
+/// one temperature to a few 0.01 %; a vibrating-structure gyro's scale then moves with
+/// temperature and supply by a fraction of a percent per 10 K (the datasheets plot it),
+/// so 1 % covers a lab-to-yard swing.
+pub const DEFAULT_GYRO_SCALE_SIGMA: f64 = 0.01;
+/// Default start heading uncertainty, °: a vehicle lined up by eye on a mark.
+pub const DEFAULT_START_HEADING_SIGMA_DEG: f64 = 2.0;
+/// Default start position uncertainty, per axis, m: the same mark.
+pub const DEFAULT_START_POSITION_SIGMA_M: f64 = 0.01;
+
 impl Calibration {
     /// The nominal calibration: the vehicle as configured, the seed's gyro
     /// characteristic, an unknown bias.
@@ -100,6 +149,8 @@ impl Calibration {
             steer: SteerCalibration::IDENTITY,
             gyro_noise: None,
             odometry_noise: None,
+            gyro_scale_sigma: DEFAULT_GYRO_SCALE_SIGMA,
+            start: StartPrior::default(),
         }
     }
 }

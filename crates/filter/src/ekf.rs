@@ -130,27 +130,43 @@ impl<const N: usize> Ekf<N> {
         f: &SMatrix<f64, N, N>,
         q: &SMatrix<f64, N, N>,
     ) -> Result<(), FilterError> {
-        if !all_finite(x_new.as_slice()) {
-            return Err(FilterError::NonFinite {
-                what: "predicted state f(x, u)",
-            });
+        check_prediction(&x_new, f.as_slice(), q)?;
+        let p = f * self.state.p() * f.transpose();
+        self.finish_predict(x_new, p, q)
+    }
+
+    /// The same time update for a transition that is the identity but in its first R
+    /// rows, `f_top` (a pose driven by the other states, which stay as they are or
+    /// random-walk): with A = F₁ P (R × N), F P Fᵀ is A F₁ᵀ in the top-left block, A's
+    /// other columns beside it and P below, O(R N²) instead of the O(N³) of the full
+    /// product (`benches/ekf.rs`, `predict`). The result is the full product's.
+    pub fn predict_top_rows<const R: usize>(
+        &mut self,
+        x_new: SVector<f64, N>,
+        f_top: &SMatrix<f64, R, N>,
+        q: &SMatrix<f64, N, N>,
+    ) -> Result<(), FilterError> {
+        check_prediction(&x_new, f_top.as_slice(), q)?;
+        let a = f_top * self.state.p();
+        let corner = a * f_top.transpose();
+        let mut p = *self.state.p();
+        for i in 0..R {
+            for j in 0..N {
+                let v = if j < R { corner[(i, j)] } else { a[(i, j)] };
+                p[(i, j)] = v;
+                p[(j, i)] = v;
+            }
         }
-        if !all_finite(f.as_slice()) {
-            return Err(FilterError::NonFinite {
-                what: "process Jacobian F",
-            });
-        }
-        if !all_finite(q.as_slice()) {
-            return Err(FilterError::NonFinite {
-                what: "process noise Q",
-            });
-        }
-        if q.diagonal().iter().any(|&v| v < 0.0) {
-            return Err(FilterError::InvalidCovariance {
-                reason: "process noise Q has a negative diagonal entry",
-            });
-        }
-        let p = symmetrize(&(f * self.state.p() * f.transpose() + q));
+        self.finish_predict(x_new, p, q)
+    }
+
+    fn finish_predict(
+        &mut self,
+        x_new: SVector<f64, N>,
+        fpf: SMatrix<f64, N, N>,
+        q: &SMatrix<f64, N, N>,
+    ) -> Result<(), FilterError> {
+        let p = symmetrize(&(fpf + q));
         if !all_finite(p.as_slice()) {
             return Err(FilterError::NonFinite {
                 what: "predicted covariance F P Fᵀ + Q",
@@ -236,6 +252,36 @@ impl<const N: usize> Ekf<N> {
     }
 }
 
+/// Refuses a non-finite predicted state, transition or Q, and a Q with a negative
+/// diagonal entry.
+fn check_prediction<const N: usize>(
+    x_new: &SVector<f64, N>,
+    f: &[f64],
+    q: &SMatrix<f64, N, N>,
+) -> Result<(), FilterError> {
+    if !all_finite(x_new.as_slice()) {
+        return Err(FilterError::NonFinite {
+            what: "predicted state f(x, u)",
+        });
+    }
+    if !all_finite(f) {
+        return Err(FilterError::NonFinite {
+            what: "process Jacobian F",
+        });
+    }
+    if !all_finite(q.as_slice()) {
+        return Err(FilterError::NonFinite {
+            what: "process noise Q",
+        });
+    }
+    if q.diagonal().iter().any(|&v| v < 0.0) {
+        return Err(FilterError::InvalidCovariance {
+            reason: "process noise Q has a negative diagonal entry",
+        });
+    }
+    Ok(())
+}
+
 /// The Joseph form (I − KH) P (I − KH)ᵀ + K R Kᵀ, the product taken in its rank-M
 /// structure: (I − KH) P = P − K (HP) and A (I − KH)ᵀ = A − (A Hᵀ) Kᵀ, so an update of
 /// M measurements costs O(N²M) instead of the O(N³) of forming I − KH
@@ -291,6 +337,34 @@ mod tests {
             let fast = joseph(&p, &(h * p), &h, &k, &r);
             let scale = full.abs().max().max(1.0);
             prop_assert!((full - fast).abs().max() <= 1e-12 * scale, "{full} {fast}");
+        }
+    }
+
+    proptest! {
+        /// The top-rows time update is the full F P Fᵀ + Q when F is the identity below
+        /// its first rows.
+        #[test]
+        fn the_top_rows_prediction_is_the_full_product(
+            l in proptest::collection::vec(-2.0f64..2.0, 25),
+            top in proptest::collection::vec(-2.0f64..2.0, 10),
+            q in proptest::collection::vec(0.0f64..1.0, 5),
+        ) {
+            use nalgebra::{Matrix5, Vector5, SMatrix};
+            let l = Matrix5::from_row_slice(&l);
+            let p = l * l.transpose() + Matrix5::identity() * 1e-3;
+            let f_top = SMatrix::<f64, 2, 5>::from_row_slice(&top);
+            let mut f = Matrix5::identity();
+            f.fixed_view_mut::<2, 5>(0, 0).copy_from(&f_top);
+            let q = Matrix5::from_diagonal(&Vector5::from_row_slice(&q));
+            let x = Vector5::new(1.0, 2.0, 3.0, 4.0, 5.0);
+            let mut full = Ekf::new(Gaussian::new(x, p).expect("valid"));
+            let mut fast = full;
+            full.predict(x, &f, &q).expect("finite");
+            fast.predict_top_rows(x, &f_top, &q).expect("finite");
+            let (a, b) = (full.state().p(), fast.state().p());
+            let scale = a.abs().max().max(1.0);
+            prop_assert!((a - b).abs().max() <= 1e-12 * scale, "{a} {b}");
+            prop_assert_eq!(b, &b.transpose());
         }
     }
 

@@ -44,7 +44,9 @@ pub mod seed_ekf;
 /// angle random walk N (rad/√s) into one sample's σ = N·√f.
 pub const GYRO_SAMPLE_HZ: f64 = 500.0;
 
-pub use calibration::{with_wheel_radii, Calibration, GyroNoise, OdometryNoise, SteerCalibration};
+pub use calibration::{
+    with_wheel_radii, Calibration, GyroNoise, OdometryNoise, StartPrior, SteerCalibration,
+};
 pub use ekf::{joseph, Ekf, Failure, UpdateCounts, UpdateOutcome};
 pub use error::FilterError;
 pub use estimator::{Estimate, Estimator};

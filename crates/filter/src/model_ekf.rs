@@ -6,6 +6,13 @@
 //! (v_F, φ)) with the servos' time constant, the pose follows the arc of (v dt, ω dt)
 //! along β = −kφ of the command. Update: every frame, the least-squares odometry over
 //! every encoder measures (Δs/dt, Δθ/dt) behind a chi-square gate.
+//!
+//! Its heading is the wheels': the tyres' scrub in a turn is one error for the whole
+//! turn (odometry's yaw reads (1 + e) times the true one), which white noise on each
+//! frame's yaw rate cannot stand for and nothing on board observes. The filter ignores e
+//! in its estimate and considers it in its covariance: the pose's sensitivity s to e is
+//! carried along (s ← ∂f/∂pose·s + ∂f/∂Δθ·Δθ), and the reported covariance is
+//! P + σ_e²·s·sᵀ (consider covariance analysis).
 
 use crate::calibration::Calibration;
 use crate::ekf::Ekf;
@@ -15,7 +22,7 @@ use crate::gate::Gate;
 use crate::gaussian::Gaussian;
 use crate::input::{elapsed, quantization_variances, WheelReader};
 use crate::linearized::Linearized;
-use nalgebra::{Matrix2, Matrix2x5, SMatrix, Vector2, Vector5};
+use nalgebra::{Matrix2, Matrix2x5, SMatrix, Vector2, Vector3, Vector5};
 use odocab_model::odometry::{integrate, jacobians};
 use odocab_model::{
     motion, DriveCommand, Increment, Integration, Pose2, SensorFrame, Time, Vehicle, WheelOdometry,
@@ -40,6 +47,10 @@ pub struct ModelNoise {
     pub scrub_rel: f64,
     /// Probability of the odometry's chi-square gate.
     pub gate_probability: f64,
+    /// Standard deviation of odometry's yaw scale error e: the scrub of a linkage that
+    /// misses the Jeantaud condition, which UMBmark's corners near full lock show as
+    /// 2 % of the turn (docs/estimation.md, `model-ekf`).
+    pub yaw_scale_sigma: f64,
 }
 
 impl Default for ModelNoise {
@@ -53,6 +64,7 @@ impl Default for ModelNoise {
             slip_rel: 0.01,
             scrub_rel: 0.03,
             gate_probability: 0.9999,
+            yaw_scale_sigma: 0.02,
         }
     }
 }
@@ -68,10 +80,13 @@ pub struct ModelEkf {
     gate: Gate,
     time: Option<Time>,
     filter: Ekf<5>,
+    /// ∂(x, y, θ)/∂e: how the pose would move with odometry's yaw scale error.
+    yaw_scale_sensitivity: Vector3<f64>,
 }
 
 impl ModelEkf {
-    /// The filter for `calibration`'s vehicle, starting at rest at `start`.
+    /// The filter for `calibration`'s vehicle, starting at rest at `start` (as uncertain
+    /// as the calibration's `start`).
     pub fn new(calibration: &Calibration, start: Pose2) -> Result<ModelEkf, FilterError> {
         ModelEkf::with_noise(calibration, start, ModelNoise::default())
     }
@@ -84,7 +99,13 @@ impl ModelEkf {
     ) -> Result<ModelEkf, FilterError> {
         let vehicle = calibration.vehicle.clone();
         let x0 = Vector5::new(start.x, start.y, start.theta, 0.0, 0.0);
-        let p0 = SMatrix::<f64, 5, 5>::from_diagonal(&Vector5::new(0.0, 0.0, 0.0, 1e-4, 1e-4));
+        let (position, heading) = (
+            calibration.start.position_sigma_m.powi(2),
+            calibration.start.heading_sigma_rad.powi(2),
+        );
+        let p0 = SMatrix::<f64, 5, 5>::from_diagonal(&Vector5::new(
+            position, position, heading, 1e-4, 1e-4,
+        ));
         Ok(ModelEkf {
             odometry: WheelOdometry::new(&vehicle),
             reader: WheelReader::new(&vehicle)?.with_steer(calibration.steer),
@@ -94,6 +115,7 @@ impl ModelEkf {
             vehicle,
             time: None,
             filter: Ekf::new(Gaussian::new(x0, p0)?),
+            yaw_scale_sensitivity: Vector3::zeros(),
         })
     }
 
@@ -133,6 +155,8 @@ impl ModelEkf {
         q[(1, 0)] = q[(0, 1)];
         q[(3, 3)] = n.q_speed * dt;
         q[(4, 4)] = n.q_rate * dt;
+        self.yaw_scale_sensitivity =
+            wrt_pose * self.yaw_scale_sensitivity + wrt_inc.column(1) * inc.dtheta;
         let v = x[3] + alpha * (target.rear_speed - x[3]);
         let w = x[4] + alpha * (target.twist.omega - x[4]);
         self.filter
@@ -177,6 +201,11 @@ impl Estimator for ModelEkf {
     }
 
     fn estimate(&self) -> Estimate {
-        Estimate::from_belief(self.time, self.filter.state())
+        let mut estimate = Estimate::from_belief(self.time, self.filter.state());
+        let s = self.yaw_scale_sensitivity;
+        if let Some(p) = estimate.covariance.as_mut() {
+            *p += s * s.transpose() * self.noise.yaw_scale_sigma.powi(2);
+        }
+        estimate
     }
 }

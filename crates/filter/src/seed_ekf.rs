@@ -77,7 +77,8 @@ impl SeedNoise {
 }
 
 impl SeedEkf {
-    /// The seed's filter with its noise constants, starting at `start` (known exactly).
+    /// The seed's filter with its noise constants, starting at `start` (as uncertain as the
+    /// calibration's `start`).
     pub fn new(calibration: &Calibration, start: Pose2) -> Result<SeedEkf, FilterError> {
         SeedEkf::with_noise(calibration, start, SeedNoise::calibrated(calibration))
     }
@@ -89,7 +90,11 @@ impl SeedEkf {
         noise: SeedNoise,
     ) -> Result<SeedEkf, FilterError> {
         let x0 = Vector4::new(start.x, start.y, start.theta, 0.0);
-        let p0 = Matrix4::from_diagonal(&Vector4::new(0.0, 0.0, 0.0, 0.1));
+        let (position, heading) = (
+            calibration.start.position_sigma_m.powi(2),
+            calibration.start.heading_sigma_rad.powi(2),
+        );
+        let p0 = Matrix4::from_diagonal(&Vector4::new(position, position, heading, 0.1));
         let rate = LinearMeasurement::new(
             Matrix1x4::new(0.0, 0.0, 0.0, 1.0),
             Matrix1::new(noise.gyro_sigma_rad_s.powi(2)),

@@ -257,3 +257,44 @@ fn time_going_backwards_is_refused_without_changing_state() {
         assert_eq!(e.estimate(), before, "{}", e.name());
     }
 }
+
+/// `model-ekf` considers odometry's yaw scale error (the tyres' scrub over a turn): its
+/// heading variance grows with the turn as (σ_e·Θ)², not as a random walk, while its
+/// estimate is the one it would make without (noise-free frames, 360° of turn).
+#[test]
+fn model_ekf_heading_variance_grows_with_the_turn() {
+    let cycab = Vehicle::cycab();
+    let phi = 13f64.to_radians();
+    let d = drive(
+        &cycab,
+        &[seg(1.0, 0.0, phi), seg(2.0, 1.2, phi), seg(30.0, 1.2, phi)],
+        0.0,
+        None,
+    );
+    let cal = Calibration::nominal(&cycab);
+    let instant = ModelNoise {
+        response_s: 0.002,
+        ..ModelNoise::default()
+    };
+    let ignoring = ModelNoise {
+        yaw_scale_sigma: 0.0,
+        ..instant
+    };
+    let mut considering = ModelEkf::with_noise(&cal, Pose2::default(), instant).expect("valid");
+    let mut plain = ModelEkf::with_noise(&cal, Pose2::default(), ignoring).expect("valid");
+    run(&mut considering, &d);
+    run(&mut plain, &d);
+    let truth = d.truth.last().copied().unwrap_or_default();
+    let turn = truth.theta.abs();
+    assert!(turn > std::f64::consts::TAU, "{turn}");
+    let (a, b) = (considering.estimate(), plain.estimate());
+    assert_eq!(a.pose, b.pose);
+    let (pa, pb) = (a.covariance.expect("P"), b.covariance.expect("P"));
+    let added = pa[(2, 2)] - pb[(2, 2)];
+    assert!(
+        (added.sqrt() / (instant.yaw_scale_sigma * turn) - 1.0).abs() < 0.01,
+        "{} vs {}",
+        added.sqrt(),
+        instant.yaw_scale_sigma * turn
+    );
+}

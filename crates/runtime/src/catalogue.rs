@@ -99,7 +99,8 @@ impl Catalogue {
     }
 
     /// One script task per scenario any procedure plays, its script built for
-    /// `vehicle` (before the loop: building a script allocates).
+    /// `vehicle` (before the loop: building a script allocates), after the estimators'
+    /// alignment at rest (`odocab_sim::ALIGN_S`), as the evaluation's runs.
     pub fn scripts(&self, vehicle: &Vehicle) -> Result<Vec<ScriptTask>> {
         let mut tasks: Vec<ScriptTask> = Vec::new();
         for s in SCENARIOS {
@@ -110,7 +111,7 @@ impl Catalogue {
             });
             if used {
                 let script = s
-                    .script(vehicle)
+                    .script_aligned(vehicle, odocab_sim::ALIGN_S)
                     .map_err(|e| RuntimeError::Procedure(format!("script {}: {e}", s.name)))?;
                 tasks.push(ScriptTask {
                     scenario: s.name,

@@ -420,7 +420,8 @@ fn a_driver_holding_zero_at_rest_may_launch_a_scenario() {
     r.drive_for(&mut seq, 300, 0.0, 0.0);
     let circles = r.runtime.catalogue().index("circles50").expect("circles50");
     r.send(Request::Procedure(circles));
-    r.drive_for(&mut seq, 1500, 0.0, 0.0);
+    // 2 s of alignment at rest, then the steering set at rest and the start.
+    r.drive_for(&mut seq, 2500, 0.0, 0.0);
     let (p, _) = r.runtime.procedure();
     assert_eq!(p, circles);
     assert!(r.speed() > 0.5, "the script drives: {}", r.speed());

@@ -219,6 +219,19 @@ section!(
     }
 );
 
+section!(
+    /// How the vehicle is put down at the start of a run: its true start is drawn per
+    /// run about the nominal one (the origin, heading 0), as an operator puts a vehicle
+    /// on a mark. What the estimators assume is theirs to say (their calibration's
+    /// `[start]`), not this.
+    Start {
+        /// Standard deviation of the start heading, °.
+        heading_sigma_deg: f64 = 2.0,
+        /// Standard deviation of the start position, per axis, m.
+        position_sigma_m: f64 = 0.01,
+    }
+);
+
 /// Every simulator setting, as read (unchecked).
 #[derive(Clone, Debug, Default, PartialEq, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -235,6 +248,7 @@ pub struct SimConfig {
     pub gyro: Gyro,
     pub compass: Compass,
     pub battery: Battery,
+    pub start: Start,
 }
 
 /// Checked simulator settings: every value physically possible.
@@ -417,14 +431,16 @@ impl SimConfig {
             (0.0..=1.0).contains(&s),
             "in [0, 1]",
         )?;
+        non_negative("start.heading_sigma_deg", c.start.heading_sigma_deg)?;
+        non_negative("start.position_sigma_m", c.start.position_sigma_m)?;
         Ok(SimSettings(self))
     }
 }
 
 impl SimSettings {
     /// The defaults with every random error source off: true radii nominal, flat
-    /// ground that never yields, no steering-sensor offset, the datasheet's gyro unit
-    /// (sensor noise stays).
+    /// ground that never yields, no steering-sensor offset, the datasheet's gyro unit,
+    /// the start exactly at the origin (sensor noise stays).
     pub fn quiet() -> SimSettings {
         let mut c = SimConfig::default();
         c.gyro = c.gyro.datasheet();
@@ -434,7 +450,16 @@ impl SimSettings {
         c.ground.bump_slope_rms = 0.0;
         c.ground.load_rms = 0.0;
         c.steer_sensor.offset_sigma_deg = 0.0;
+        c.start.heading_sigma_deg = 0.0;
+        c.start.position_sigma_m = 0.0;
         SimSettings(c)
+    }
+
+    /// These settings with the start exactly the nominal one (a surveyed start).
+    pub fn with_surveyed_start(mut self) -> SimSettings {
+        self.0.start.heading_sigma_deg = 0.0;
+        self.0.start.position_sigma_m = 0.0;
+        self
     }
 
     /// Parses and checks settings from TOML.

@@ -261,6 +261,14 @@ impl Dynamics {
         self.failed_motors = failed;
     }
 
+    /// Puts the vehicle, at rest, with R at `pose`.
+    pub fn place(&mut self, pose: Pose2) {
+        let (s, c) = pose.theta.sin_cos();
+        self.x = pose.x + self.cog_x * c;
+        self.y = pose.y + self.cog_x * s;
+        self.theta = pose.theta;
+    }
+
     /// Pose of R (the middle of the rear axle), world frame.
     pub fn pose(&self) -> Pose2 {
         let (s, c) = self.theta.sin_cos();

@@ -49,6 +49,6 @@ pub use config::{SimConfig, SimSettings};
 pub use error::{Result, SimError};
 pub use faults::{Fault, FaultKind, FaultSchedule};
 pub use gyro_unit::GyroUnit;
-pub use scenarios::{scenario, Scenario, SCENARIOS};
+pub use scenarios::{scenario, Scenario, ALIGN_S, SCENARIOS};
 pub use script::{Script, ScriptBuilder};
 pub use simulator::{Simulator, Truth};

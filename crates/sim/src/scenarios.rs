@@ -1,5 +1,6 @@
-//! The test runs, as command scripts: each starts at rest, straight, at the origin, and
-//! ends at rest.
+//! The test runs, as command scripts: each starts at rest, straight, about the origin,
+//! and ends at rest; [`Scenario::script_aligned`] first stands still a while, as a
+//! vehicle does after power-up for its estimators to align.
 //!
 //! - `straight50`: 50 m straight at 1.5 m/s (seed §5, digest §8).
 //! - `circles50`: three full circles, 50 m in all, at 1.2 m/s (seed §5).
@@ -83,12 +84,24 @@ pub fn scenario(name: &str) -> Result<Scenario> {
 impl Scenario {
     /// The script of this run for `vehicle`.
     pub fn script(&self, vehicle: &Vehicle) -> Result<Script> {
+        self.script_aligned(vehicle, 0.0)
+    }
+
+    /// The same, standing still for `align_s` s first ([`ALIGN_S`] in the estimators'
+    /// evaluation: the gyro's bias and noise, the compass, are learnt at rest).
+    pub fn script_aligned(&self, vehicle: &Vehicle, align_s: f64) -> Result<Script> {
         let mut b = ScriptBuilder::new(vehicle, self.name);
+        if align_s > 0.0 {
+            b.hold(align_s)?;
+        }
         (self.build)(&mut b)?;
         b.finish(SETTLE_S)
     }
 }
 
+/// Time at rest at the start of an evaluation run, before anything moves, s: what a
+/// vehicle waits after power-up for its estimators to align.
+pub const ALIGN_S: f64 = 2.0;
 /// Time at rest at the end, for the servos to settle, s.
 const SETTLE_S: f64 = 2.0;
 const ACCEL: f64 = 0.5;

@@ -27,6 +27,7 @@ mod stream {
     pub const STEER: u64 = 4;
     pub const GYRO: u64 = 5;
     pub const COMPASS: u64 = 6;
+    pub const START: u64 = 7;
 }
 
 /// The ground truth at the last frame.
@@ -75,8 +76,9 @@ pub struct Simulator {
 }
 
 impl Simulator {
-    /// A run of `vehicle` at rest at the origin under `law`; everything random in it
-    /// (true radii, ground, sensor offsets and noise) follows from `seed`.
+    /// A run of `vehicle` at rest under `law`, put down about the origin as the settings'
+    /// `[start]` says; everything random in it (the true start, radii, ground, sensor
+    /// offsets and noise) follows from `seed`.
     pub fn new(
         vehicle: &Vehicle,
         settings: &SimSettings,
@@ -91,7 +93,12 @@ impl Simulator {
             *r = w.radius_m * (1.0 + deviation);
         }
         let count = vehicle.wheels().len();
-        let dynamics = Dynamics::new(vehicle, c, &radii[..count]);
+        let mut dynamics = Dynamics::new(vehicle, c, &radii[..count]);
+        let mut start_rng = Rng::stream(seed, stream::START);
+        let position = c.start.position_sigma_m;
+        let (x, y) = (position * start_rng.normal(), position * start_rng.normal());
+        let heading = c.start.heading_sigma_deg.to_radians() * start_rng.normal();
+        dynamics.place(Pose2::new(x, y, heading));
         let mut enc_rng = Rng::stream(seed, stream::ENCODERS);
         let spec = vehicle.encoder();
         let mut encoders = [None; MAX_WHEELS];
@@ -262,6 +269,13 @@ impl Simulator {
     /// The sensor period.
     pub fn period(&self) -> Duration {
         self.period
+    }
+
+    /// Where the run is meant to start: the origin, heading 0, about which the true
+    /// start is drawn (the settings' `[start]`). What a vehicle's operator tells its
+    /// estimators.
+    pub fn nominal_start(&self) -> Pose2 {
+        Pose2::default()
     }
 
     /// Ground truth at the last frame.

@@ -85,11 +85,17 @@ fn standstill_stays_still_and_crawling_is_smooth() {
     let vehicle = Vehicle::cycab();
     let settings = SimSettings::default();
     let mut sim = Simulator::new(&vehicle, &settings, WheelLaw::Separate, 4).expect("sim");
+    let start = sim.truth().pose;
     for _ in 0..5000 {
         sim.step(&DriveCommand::default());
     }
     let rest = sim.truth();
-    assert!(rest.pose.x.hypot(rest.pose.y) < 1e-9, "{:?}", rest.pose);
+    let moved = (rest.pose.x - start.x).hypot(rest.pose.y - start.y);
+    assert!(
+        moved < 1e-9 && rest.pose.theta == start.theta,
+        "{:?}",
+        rest.pose
+    );
     assert!(sim.kinetic_energy() < 1e-12);
     // 1 cm/s for 10 s: never backwards, no oscillation. The proportional servos droop
     // under rolling resistance at such a crawl, so the vehicle covers 5 to 10 cm.
@@ -130,4 +136,43 @@ fn reverse_drives_backwards() {
         sim.wheels().iter().all(|w| w.angle < -20.0),
         "wheels rolled backwards"
     );
+}
+
+#[test]
+fn the_true_start_is_drawn_about_the_nominal_one_as_the_settings_say() {
+    let vehicle = Vehicle::cycab();
+    let settings = SimSettings::default();
+    let start = |settings: &SimSettings, seed| {
+        let sim = Simulator::new(&vehicle, settings, WheelLaw::Separate, seed).expect("sim");
+        (sim.truth().pose, *sim.frame(), sim.nominal_start())
+    };
+    let poses: Vec<_> = (0..400).map(|seed| start(&settings, seed).0).collect();
+    let sd = |f: fn(&odocab_model::Pose2) -> f64| {
+        let v: Vec<f64> = poses.iter().map(f).collect();
+        let mean = v.iter().sum::<f64>() / v.len() as f64;
+        let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (v.len() - 1) as f64;
+        (mean, var.sqrt())
+    };
+    // σ 2° and 1 cm (config/sim.toml): 400 draws give each σ to 3.5 %, the mean to σ/20.
+    let (mean, sigma) = sd(|p| p.theta.to_degrees());
+    assert!(
+        (sigma / 2.0 - 1.0).abs() < 0.12 && mean.abs() < 0.3,
+        "{mean} {sigma}"
+    );
+    for f in [|p: &odocab_model::Pose2| p.x, |p: &odocab_model::Pose2| p.y] {
+        let (mean, sigma) = sd(f);
+        assert!(
+            (sigma / 0.01 - 1.0).abs() < 0.12 && mean.abs() < 0.0015,
+            "{mean} {sigma}"
+        );
+    }
+    // A surveyed start is the nominal one; the draw moves no other noise source: the
+    // first frame's encoders and gyro are the same, the compass reads the turned heading.
+    let (drawn, frame, nominal) = start(&settings, 5);
+    let (exact, exact_frame, _) = start(&settings.clone().with_surveyed_start(), 5);
+    assert_eq!(exact, nominal);
+    assert_eq!(drawn, start(&settings, 5).0, "the seed fixes the draw");
+    assert_eq!(frame.encoders, exact_frame.encoders);
+    assert_eq!(frame.gyro_v, exact_frame.gyro_v);
+    assert_ne!(drawn.theta, exact.theta);
 }

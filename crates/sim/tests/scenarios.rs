@@ -50,9 +50,10 @@ fn truth_of(name: &str) -> (f64, f64, odocab_model::Pose2) {
         .and_then(|s| s.script(&vehicle))
         .expect("script");
     let mut max_heading: f64 = 0.0;
+    // From the nominal start exactly: the script's own geometry.
     let sim = drive(
         &vehicle,
-        &SimSettings::default(),
+        &SimSettings::default().with_surveyed_start(),
         WheelLaw::Separate,
         1,
         &script,

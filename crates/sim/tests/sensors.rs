@@ -129,8 +129,14 @@ fn compass_samples_at_its_rate_around_heading_plus_bias() {
     let mean = sum / f64::from(samples);
     let bias = sim.compass().bias();
     assert!(bias != 0.0);
-    // Noise 1° over 1000 samples: the mean is within 0.15° of the bias.
-    assert!((mean - bias).to_degrees().abs() < 0.15, "{mean} vs {bias}");
+    // Noise 1° over 1000 samples: the mean is within 0.15° of the heading (the drawn
+    // start's, at rest) plus the bias.
+    let heading = sim.truth().pose.theta;
+    assert!(heading != 0.0, "the start is drawn");
+    assert!(
+        (mean - heading - bias).to_degrees().abs() < 0.15,
+        "{mean} vs {heading} + {bias}"
+    );
 }
 
 #[test]

@@ -397,6 +397,7 @@ impl Characteristic {
             scale_negative_v_per_dps: self.shape.map(|s| s.negative_scale_v_per_dps),
             cubic_per_dps2: self.shape.map(|s| s.cubic_per_dps2),
             shape_sigma_dps: self.shape.map(|s| s.sigma_dps),
+            scale_sigma: None,
             noise: None,
             source: Some(source),
         }

@@ -1,21 +1,26 @@
 //! `ekf`: the project's best online estimator.
 //!
-//! State (x, y, θ, u, b, k, c, b_c): R's pose, R's speed along its travel direction
+//! State (x, y, θ, u, b, k, c, b_c, g): R's pose, R's speed along its travel direction
 //! β = −kφ as odometry reads it (u = (1 + k)·v), the gyro's rate bias b, the odometry's
-//! distance scale error k (Δs_odo = (1 + k)·Δs), its yaw bias per metre c (Δθ_odo = Δθ + c·Δs: unequal radii
-//! left and right) and the compass's bias b_c.
+//! distance scale error k (Δs_odo = (1 + k)·Δs, and its turns as well:
+//! Δθ_odo = (1 + k)·Δθ + c·Δs_odo), its yaw bias per metre c (unequal radii left and
+//! right), the compass's bias b_c and the gyro's scale error g (ω_g = (1 + g)·ω + b).
+//! The start pose is as uncertain as the calibration's `start` says.
 //!
-//! - Predict: θ advances by the gyro's rate less its bias, (ω̄_g − b)·dt, ω̄_g the mean
-//!   of this frame's and the last frame's samples; the pose follows the arc of
+//! - Predict: θ advances by the gyro's rate less its bias, (ω̄_g − b)·dt/(1 + g), ω̄_g
+//!   the mean of this frame's and the last frame's samples; the pose follows the arc of
 //!   u·dt/(1 + k).
 //!   A saturated or lost gyro sample (outside the linear range, NaN volts) makes
 //!   odometry stand in, Δθ = Δθ_odo − c·Δs_odo, with its own, larger heading noise.
 //!   At standstill (no count on any wheel for a few frames) the heading is held.
 //! - Updates: every frame the least-squares odometry's speed measures u; every
-//!   yaw window the odometry's heading change measures the gyro's, ∫ω̄_g − b·T + c·S;
-//!   both behind chi-square gates, which is what rejects an encoder glitch. At
-//!   standstill, v = 0 and the gyro's rate = b (zero-velocity update: the bias is
-//!   learnt there). The compass, when enabled, measures θ + b_c behind its gate.
+//!   yaw window the odometry's heading change measures the gyro's,
+//!   (1 + k)·(∫ω̄_g − b·T)/(1 + g) + c·S; both behind chi-square gates, which is what
+//!   rejects an encoder glitch. At standstill, v = 0 and the gyro's rate = b
+//!   (zero-velocity update: the bias is learnt there), and the spread of the samples
+//!   measures the gyro's white noise, which replaces the configured one once a second
+//!   of them is in (the alignment). The compass, when enabled, measures θ + b_c behind
+//!   its gate.
 
 mod settings;
 mod steps;
@@ -36,7 +41,7 @@ use odocab_model::{
 };
 
 /// Number of states.
-pub const STATES: usize = 8;
+pub const STATES: usize = 9;
 /// Index of x, m.
 pub const X: usize = 0;
 /// Index of y, m.
@@ -53,6 +58,8 @@ pub const SCALE: usize = 5;
 pub const CURVATURE: usize = 6;
 /// Index of the compass's bias, rad.
 pub const COMPASS_BIAS: usize = 7;
+/// Index of the gyro's scale error.
+pub const GYRO_SCALE: usize = 8;
 
 /// How often each path was taken, for tests and diagnostics.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -73,6 +80,44 @@ pub struct EkfDiagnostics {
     pub compass_gated: u64,
 }
 
+/// The gyro's samples at standstill, pooled over the stops: their variance about each
+/// stop's own mean is the gyro's white noise (the bias barely walks in a stop).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct StillNoise {
+    /// Sum of squared deviations of the stops before this one.
+    pooled_m2: f64,
+    /// Their degrees of freedom.
+    pooled_dof: f64,
+    /// The current stop (Welford).
+    n: f64,
+    mean: f64,
+    m2: f64,
+}
+
+impl StillNoise {
+    fn add(&mut self, rate: f64) {
+        self.n += 1.0;
+        let d = rate - self.mean;
+        self.mean += d / self.n;
+        self.m2 += d * (rate - self.mean);
+    }
+
+    /// Closes the current stop.
+    fn moved(&mut self) {
+        if self.n > 1.0 {
+            self.pooled_m2 += self.m2;
+            self.pooled_dof += self.n - 1.0;
+        }
+        (self.n, self.mean, self.m2) = (0.0, 0.0, 0.0);
+    }
+
+    /// The white noise of one sample, rad/s, once `min_dof` samples are in.
+    fn sigma(&self, min_dof: f64) -> Option<f64> {
+        let dof = self.pooled_dof + (self.n - 1.0).max(0.0);
+        (dof >= min_dof).then(|| ((self.pooled_m2 + self.m2) / dof).sqrt())
+    }
+}
+
 /// The yaw comparison window being accumulated.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 struct YawWindow {
@@ -81,6 +126,8 @@ struct YawWindow {
     distance_m: f64,
     duration_s: f64,
     frames: u32,
+    /// The largest |β| of its frames, rad.
+    beta_rad: f64,
 }
 
 /// The project's EKF (see the module documentation).
@@ -96,6 +143,8 @@ pub struct GyroEkf {
     reader: WheelReader,
     last_rate: Option<f64>,
     window: YawWindow,
+    still_noise: StillNoise,
+    gyro_sigma_rad_s: f64,
     time: Option<Time>,
     filter: Ekf<STATES>,
     slide: SlideModel,
@@ -104,7 +153,8 @@ pub struct GyroEkf {
 }
 
 impl GyroEkf {
-    /// `ekf` with the default settings, starting at `start` (known exactly).
+    /// `ekf` with the default settings, starting at `start` (as uncertain as the
+    /// calibration's `start`).
     pub fn new(calibration: &Calibration, start: Pose2) -> Result<GyroEkf, FilterError> {
         GyroEkf::with_settings(calibration, start, EkfSettings::calibrated(calibration))
     }
@@ -122,6 +172,10 @@ impl GyroEkf {
         x0[THETA] = start.theta;
         x0[BIAS] = calibration.gyro_bias_rad_s;
         let mut var = SVector::<f64, STATES>::zeros();
+        var[X] = calibration.start.position_sigma_m.powi(2);
+        var[Y] = var[X];
+        var[THETA] = calibration.start.heading_sigma_rad.powi(2);
+        var[GYRO_SCALE] = calibration.gyro_scale_sigma.powi(2);
         var[SPEED] = 1e-4;
         var[BIAS] = calibration.gyro_bias_sigma_rad_s.powi(2);
         var[SCALE] = calibration.scale_sigma.powi(2);
@@ -140,6 +194,8 @@ impl GyroEkf {
             vehicle,
             last_rate: None,
             window: YawWindow::default(),
+            still_noise: StillNoise::default(),
+            gyro_sigma_rad_s: settings.gyro_sigma_rad_s,
             time: None,
             filter: Ekf::new(initial),
             diagnostics: EkfDiagnostics::default(),
@@ -166,6 +222,12 @@ impl GyroEkf {
     /// How often each path was taken.
     pub fn diagnostics(&self) -> EkfDiagnostics {
         self.diagnostics
+    }
+
+    /// The white noise of one gyro sample in use, rad/s: measured at standstill once
+    /// enough samples are in, the settings' before.
+    pub fn gyro_sigma_rad_s(&self) -> f64 {
+        self.gyro_sigma_rad_s
     }
 
     /// The gyro's rate for `volts` if it is usable: finite and inside the linear range

@@ -8,6 +8,12 @@ pub struct EkfSettings {
     pub gyro_sigma_rad_s: f64,
     /// Random walk of the gyro's bias, rad/s per √s.
     pub bias_walk_rad_s_sqrt_s: f64,
+    /// Random walk of the gyro's scale error, per √s (it follows the gyro's
+    /// temperature).
+    pub gyro_scale_walk_per_sqrt_s: f64,
+    /// Samples at standstill (degrees of freedom, pooled over the stops) after which
+    /// their spread replaces `gyro_sigma_rad_s`; 0 never.
+    pub noise_from_standstill_samples: u32,
     /// A reading this close to the edge of the linear range, rad/s, counts as saturated
     /// (noise and bias let a clipped output wander just inside the range).
     pub saturation_margin_rad_s: f64,
@@ -40,6 +46,11 @@ pub struct EkfSettings {
     pub q_yaw_per_m: f64,
     /// Odometry yaw noise from tyre scrub in turns, relative to the turn.
     pub scrub_rel: f64,
+    /// Travel angle at which the yaw windows' scrub noise has doubled, rad (it grows as
+    /// 1 + (β/β_s)⁴): near full lock the scrub is one error over the whole corner,
+    /// which the windows would otherwise take for a gyro or wheel scale (UMBmark's
+    /// corners, β ≈ 0.38, get 1.8 times the noise; circles50's 0.23, 1.1 times).
+    pub scrub_beta_rad: f64,
     /// Heading noise when odometry stands in for the gyro, rad²/rad of turn.
     pub fallback_q_per_rad: f64,
     /// Heading noise when neither gyro nor odometry is there, (rad/s)² of unknown rate.
@@ -82,6 +93,8 @@ impl Default for EkfSettings {
         EkfSettings {
             gyro_sigma_rad_s: 0.2f64.to_radians(),
             bias_walk_rad_s_sqrt_s: 0.005f64.to_radians(),
+            gyro_scale_walk_per_sqrt_s: 1e-4,
+            noise_from_standstill_samples: 500,
             saturation_margin_rad_s: 2f64.to_radians(),
             q_speed: 0.5,
             q_along: 2e-7,
@@ -94,6 +107,7 @@ impl Default for EkfSettings {
             slip_rel: 0.005,
             q_yaw_per_m: 1e-5,
             scrub_rel: 0.02,
+            scrub_beta_rad: 0.4,
             fallback_q_per_rad: 1e-3,
             blind_rate_var: 0.25,
             still_frames: 25,
@@ -102,7 +116,7 @@ impl Default for EkfSettings {
             odometry_gate: 0.9999,
             use_compass: true,
             compass_sigma_rad: 1.0f64.to_radians(),
-            compass_bias_sigma_rad: 3f64.to_radians(),
+            compass_bias_sigma_rad: 5f64.to_radians(),
             compass_gate: 0.999,
         }
     }

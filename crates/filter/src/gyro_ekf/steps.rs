@@ -1,6 +1,9 @@
 //! One frame of `ekf`: the predict and the measurement updates.
 
-use super::{GyroEkf, YawWindow, BIAS, COMPASS_BIAS, CURVATURE, SCALE, SPEED, STATES, THETA, X, Y};
+use super::{
+    GyroEkf, YawWindow, BIAS, COMPASS_BIAS, CURVATURE, GYRO_SCALE, SCALE, SPEED, STATES, THETA, X,
+    Y,
+};
 use crate::error::FilterError;
 use crate::gate::Gate;
 use crate::input::WheelStep;
@@ -8,6 +11,15 @@ use crate::linearized::Linearized;
 use nalgebra::{SMatrix, SVector, Vector1};
 use odocab_model::odometry::{integrate, jacobians};
 use odocab_model::{Increment, Integration, Pose2, SensorFrame, SteerGeometry};
+
+/// How much more odometry's yaw scrubs at travel angle β than at moderate steering:
+/// 1 + (β/β_s)⁴, steep towards full lock as the position's turn noise is.
+fn lock_scrub(beta: f64, beta_s: f64) -> f64 {
+    1.0 + (beta / beta_s).powi(4)
+}
+
+/// The smallest share of the configured gyro noise a standstill may measure.
+const STILL_NOISE_FLOOR: f64 = 0.25;
 
 /// Where this frame's heading change comes from.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -74,6 +86,9 @@ impl GyroEkf {
             Heading::Odometry(..) => d.fallback_frames += 1,
             Heading::Blind => d.blind_frames += 1,
         }
+        if heading != Heading::Still {
+            self.still_noise.moved();
+        }
         match (heading, odo) {
             (Heading::Still, _) => {
                 self.window = YawWindow::default();
@@ -82,7 +97,9 @@ impl GyroEkf {
             (_, Some(o)) => {
                 let accepted = self.speed_update(o.ds, dt);
                 match (heading, accepted) {
-                    (Heading::Gyro(r), true) => self.accumulate_yaw(r, o.dtheta, o.ds, dt),
+                    (Heading::Gyro(r), true) => {
+                        self.accumulate_yaw(r, o.dtheta, o.ds, step.geometry.beta, dt)
+                    }
                     _ => self.window = YawWindow::default(),
                 }
             }
@@ -105,23 +122,30 @@ impl GyroEkf {
         let beta = geometry.beta;
         let s = &self.settings;
         let x = *self.filter.state().x();
-        // (Δθ, its variance, ∂Δθ/∂b, ∂Δθ/∂c)
-        let (dtheta, q_theta, d_bias, d_curv) = match heading {
-            Heading::Still => (0.0, 0.0, 0.0, 0.0),
-            Heading::Gyro(r) => (
-                (r - x[BIAS]) * dt,
-                (s.gyro_sigma_rad_s * dt).powi(2),
-                -dt,
-                0.0,
-            ),
+        let gyro_scale = 1.0 / (1.0 + x[GYRO_SCALE]);
+        // (Δθ, its variance, ∂Δθ/∂b, ∂Δθ/∂c, ∂Δθ/∂g, ∂Δθ/∂k)
+        let (dtheta, q_theta, d_bias, d_curv, d_gyro_scale, d_scale) = match heading {
+            Heading::Still => (0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+            Heading::Gyro(r) => {
+                let turn = (r - x[BIAS]) * dt * gyro_scale;
+                (
+                    turn,
+                    (self.gyro_sigma_rad_s * dt * gyro_scale).powi(2),
+                    -dt * gyro_scale,
+                    0.0,
+                    -turn * gyro_scale,
+                    0.0,
+                )
+            }
             Heading::Odometry(dth, ds) => {
-                let turn = dth - x[CURVATURE] * ds;
+                let turn = (dth - x[CURVATURE] * ds) / (1.0 + x[SCALE]);
                 let var = self.quantization.1
                     + s.q_yaw_per_m * ds.abs()
                     + s.fallback_q_per_rad * turn.abs();
-                (turn, var, 0.0, -ds)
+                let per_scale = 1.0 / (1.0 + x[SCALE]);
+                (turn, var, 0.0, -ds * per_scale, 0.0, -turn * per_scale)
             }
-            Heading::Blind => (0.0, s.blind_rate_var * dt * dt, 0.0, 0.0),
+            Heading::Blind => (0.0, s.blind_rate_var * dt * dt, 0.0, 0.0, 0.0, 0.0),
         };
         let moving = heading != Heading::Still;
         // The state holds the speed odometry reads, (1 + k)·v; R travels u·dt/(1 + k).
@@ -146,19 +170,20 @@ impl GyroEkf {
         let pose = Pose2::new(x[X], x[Y], x[THETA]);
         let next = integrate(pose, inc, Integration::ExactArc);
         let (wrt_pose, wrt_inc) = jacobians(pose, inc, Integration::ExactArc);
-        let mut f = SMatrix::<f64, STATES, STATES>::identity();
-        f.fixed_view_mut::<3, 3>(X, X).copy_from(&wrt_pose);
+        // F is the identity but in the pose's rows.
+        let mut f = SMatrix::<f64, 3, STATES>::zeros();
+        f.fixed_view_mut::<3, 3>(0, X).copy_from(&wrt_pose);
         let turn_column = wrt_inc.column(1).into_owned();
         if moving {
-            f.fixed_view_mut::<3, 1>(X, SPEED)
-                .copy_from(&(wrt_inc.column(0) * (dt * true_scale)));
-            f.fixed_view_mut::<3, 1>(X, SCALE)
-                .copy_from(&(wrt_inc.column(0) * (-ds * true_scale)));
+            f.set_column(SPEED, &(wrt_inc.column(0) * (dt * true_scale)));
+            f.set_column(
+                SCALE,
+                &(wrt_inc.column(0) * (-ds * true_scale) + turn_column * d_scale),
+            );
         }
-        f.fixed_view_mut::<3, 1>(X, BIAS)
-            .copy_from(&(turn_column * d_bias));
-        f.fixed_view_mut::<3, 1>(X, CURVATURE)
-            .copy_from(&(turn_column * d_curv));
+        f.set_column(BIAS, &(turn_column * d_bias));
+        f.set_column(CURVATURE, &(turn_column * d_curv));
+        f.set_column(GYRO_SCALE, &(turn_column * d_gyro_scale));
         let mut q = SMatrix::<f64, STATES, STATES>::zeros();
         let (sin, cos) = (pose.theta + beta + dtheta / 2.0).sin_cos();
         let scrub = s.q_turn * dtheta.abs() * beta.powi(8);
@@ -174,11 +199,12 @@ impl GyroEkf {
         pose_block += turn_noise;
         q[(SPEED, SPEED)] = s.q_speed * dt;
         q[(BIAS, BIAS)] = s.bias_walk_rad_s_sqrt_s.powi(2) * dt;
+        q[(GYRO_SCALE, GYRO_SCALE)] = s.gyro_scale_walk_per_sqrt_s.powi(2) * dt;
         let mut x_new: SVector<f64, STATES> = x;
         x_new[X] = next.x;
         x_new[Y] = next.y;
         x_new[THETA] = next.theta;
-        self.filter.predict(x_new, &f, &q)
+        self.filter.predict_top_rows(x_new, &f, &q)
     }
 
     /// Stopped: v = 0, and the gyro reads its bias.
@@ -193,10 +219,17 @@ impl GyroEkf {
         );
         let _ = self.filter.update(&v, &Vector1::new(0.0));
         if let Some(r) = rate {
+            self.still_noise.add(r);
+            let min_dof = f64::from(s.noise_from_standstill_samples);
+            if let Some(sigma) = self.still_noise.sigma(min_dof).filter(|_| min_dof > 0.0) {
+                // A spread far below the datasheet's is a flat, stuck or coarsely
+                // quantized output, not a quieter gyro: never trust the heading more.
+                self.gyro_sigma_rad_s = sigma.max(STILL_NOISE_FLOOR * s.gyro_sigma_rad_s);
+            }
             let b = scalar(
                 self.filter.state().x()[BIAS],
                 &[(BIAS, 1.0)],
-                s.gyro_sigma_rad_s.powi(2),
+                self.gyro_sigma_rad_s.powi(2),
                 self.odometry_gate,
                 false,
             );
@@ -228,8 +261,9 @@ impl GyroEkf {
 
     /// Adds one frame to the yaw window and, when it is full, compares odometry's
     /// heading change with the gyro's: Δθ_odo = ∫ω̄_g dt − b·T + c·S.
-    fn accumulate_yaw(&mut self, rate: f64, dtheta_odo: f64, ds_odo: f64, dt: f64) {
+    fn accumulate_yaw(&mut self, rate: f64, dtheta_odo: f64, ds_odo: f64, beta: f64, dt: f64) {
         let w = &mut self.window;
+        w.beta_rad = w.beta_rad.max(beta.abs());
         w.gyro_rad += rate * dt;
         w.odometry_rad += dtheta_odo;
         w.distance_m += ds_odo;
@@ -243,11 +277,20 @@ impl GyroEkf {
         let x = *self.filter.state().x();
         let variance = self.quantization.1
             + s.q_yaw_per_m * w.distance_m.abs()
-            + (s.scrub_rel * w.odometry_rad).powi(2)
-            + s.gyro_sigma_rad_s.powi(2) * (w.duration_s / f64::from(w.frames)) * w.duration_s;
+            + (s.scrub_rel * w.odometry_rad * lock_scrub(w.beta_rad, s.scrub_beta_rad)).powi(2)
+            + self.gyro_sigma_rad_s.powi(2) * (w.duration_s / f64::from(w.frames)) * w.duration_s;
+        // The true turn from the gyro, and odometry's reading of it with its scale.
+        let (gyro_scale, odometry_scale) = (1.0 / (1.0 + x[GYRO_SCALE]), 1.0 + x[SCALE]);
+        let unbiased = w.gyro_rad - x[BIAS] * w.duration_s;
+        let turn = unbiased * gyro_scale;
         let m = scalar(
-            w.gyro_rad - x[BIAS] * w.duration_s + x[CURVATURE] * w.distance_m,
-            &[(BIAS, -w.duration_s), (CURVATURE, w.distance_m)],
+            odometry_scale * turn + x[CURVATURE] * w.distance_m,
+            &[
+                (BIAS, -odometry_scale * w.duration_s * gyro_scale),
+                (SCALE, turn),
+                (CURVATURE, w.distance_m),
+                (GYRO_SCALE, -odometry_scale * turn * gyro_scale),
+            ],
             variance,
             self.odometry_gate,
             false,
