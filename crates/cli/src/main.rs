@@ -18,6 +18,7 @@ mod replay_run;
 mod report;
 mod scenario;
 mod scenario_record;
+mod shard;
 mod sim;
 mod vehicle_arg;
 
@@ -30,6 +31,8 @@ Examples:
   odocab sim                                         the Cycab, its runtime and the dashboard
   odocab sim --headless --procedure circles50        the same without the dashboard, a report
   odocab scenario all --runs 20                      every estimator on every test run
+  odocab scenario all --mismatch default --shard 0/4 --out s0.json   a quarter of a campaign
+  odocab merge s0.json s1.json s2.json s3.json       the campaign's report from its shards
   odocab sim --headless --procedure mixed --record run.mcap   a run recorded for Foxglove
   odocab replay run.mcap --export-tum tum/           the estimators again, bit for bit
   odocab kinematics --speed 2 --steer 15             wheel speeds and angles for one command
@@ -72,6 +75,11 @@ enum Command {
     /// for evo with --export-tum.
     /// Example: odocab replay run.mcap --export-tum tum/
     Replay(replay::Args),
+    /// The report of a campaign run in shards (`scenario … --shard I/N --out FILE`).
+    ///
+    /// Bit for bit the report one `scenario` run would print.
+    /// Example: odocab merge shard-*.json
+    Merge(shard::MergeArgs),
     /// Wheel speeds, steering angles, yaw rate and turning radii for one drive command.
     ///
     /// Example: odocab kinematics --config car --speed 3 --steer -12 --json
@@ -124,6 +132,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Kinematics(args) => kinematics::run(&args),
         Command::Scenario(args) => scenario::run(&args),
+        Command::Merge(args) => shard::merge(&args),
         Command::Sim(args) => sim::run(&args),
         Command::Replay(args) => replay::run(&args),
         Command::BenchData(args) => bench_data::run(&args),

@@ -1,6 +1,7 @@
 //! `odocab scenario`: test runs on the simulator, every estimator against the truth.
 
 use crate::report::{ordered_map, Report};
+use crate::shard::Campaign;
 use crate::vehicle_arg::{CalibrationMethod, SimulatedVehicle};
 use anyhow::{bail, Context, Result};
 use odocab_eval::calib::file::GyroSection;
@@ -37,10 +38,18 @@ pub struct Args {
     /// The lab calibrates the configured vehicle; the runs drive each cell's.
     #[arg(long, value_name = "FILE|default")]
     mismatch: Option<String>,
+    /// Run only shard I of N of the campaign (the runs whose number, cell by cell,
+    /// scenario by scenario, seed by seed, is I mod N; I from 0) and write their raw
+    /// results to --out, for `odocab merge` (docs/campaigns.md).
+    #[arg(long, value_name = "I/N", value_parser = crate::shard::parse_shard, requires = "out")]
+    shard: Option<crate::shard::Shard>,
+    /// The shard's file.
+    #[arg(long, value_name = "FILE", requires = "shard")]
+    out: Option<std::path::PathBuf>,
 }
 
 /// What the estimators were told, as the report gives it.
-#[derive(Serialize)]
+#[derive(Serialize, serde::Deserialize)]
 #[serde(tag = "method", rename_all = "snake_case")]
 pub(crate) enum CalibrationSummary {
     /// The configured vehicle and the gyro's datasheet.
@@ -55,7 +64,7 @@ pub(crate) enum CalibrationSummary {
         /// The gyro bench's result (rate table and static recording), when there was one.
         #[serde(skip_serializing_if = "Option::is_none")]
         gyro: Option<Box<GyroSection>>,
-        scenario: &'static str,
+        scenario: String,
         runs: usize,
         survey_sigma_m: f64,
         scale: f64,
@@ -80,7 +89,7 @@ impl CalibrationSummary {
                 let f = &lab.odometry;
                 CalibrationSummary::Drive {
                     gyro: lab.gyro.as_ref().map(|g| Box::new(g.section.clone())),
-                    scenario: drive.scenario.name,
+                    scenario: drive.scenario.name.to_string(),
                     runs: f.runs,
                     survey_sigma_m: drive.survey_sigma_m,
                     scale: f.scale,
@@ -324,22 +333,23 @@ pub(crate) struct ScenarioDoc {
     runs: usize,
     first_seed: u64,
     distance_m: f64,
-    wheel_law: &'static str,
+    wheel_law: String,
     pub(crate) estimators: EstimatorDocs,
     per_run: Vec<RunDoc>,
 }
 
 impl ScenarioDoc {
-    fn new(v: &Vehicle, args: &Args, s: Scenario, results: &[RunResult], sum: &Summary) -> Self {
+    fn new(c: &Campaign, s: Scenario, results: &[RunResult]) -> Self {
+        let sum = summarize(results);
         ScenarioDoc {
             scenario: s.name,
             description: s.description,
-            vehicle: v.name().to_string(),
+            vehicle: c.vehicle.clone(),
             runs: sum.runs,
-            first_seed: args.seed,
+            first_seed: c.first_seed,
             distance_m: sum.distance_m,
-            wheel_law: args.vehicle.wheel_law.name(),
-            estimators: EstimatorDocs::new(sum),
+            wheel_law: c.wheel_law.clone(),
+            estimators: EstimatorDocs::new(&sum),
             per_run: results
                 .iter()
                 .map(|r| RunDoc {
@@ -401,9 +411,9 @@ enum Scenarios {
     All { scenarios: Vec<ScenarioDoc> },
 }
 
-/// The report of `odocab scenario`.
+/// The report of `odocab scenario` without a grid.
 #[derive(Serialize)]
-struct ScenarioReport {
+pub(crate) struct ScenarioReport {
     #[serde(flatten)]
     scenarios: Scenarios,
     calibration: CalibrationSummary,
@@ -441,65 +451,165 @@ pub fn run(args: &Args) -> Result<()> {
     spinner.finish_and_clear();
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
     let calibration_doc = CalibrationSummary::new(&args.vehicle.calibration, &drive, lab.as_ref());
-    if let Some(grid) = &args.mismatch {
-        let grid = crate::mismatch::load_grid(grid)?;
-        let mut base = crate::mismatch::base_table(args.vehicle.sim_config.as_deref())?;
-        if args.vehicle.surveyed_start {
-            // Under the cells, so that a cell of its own start still draws one.
-            let start: toml::Table =
-                toml::from_str("heading_sigma_deg = 0.0\nposition_sigma_m = 0.0\n")?;
-            base.insert("start".into(), toml::Value::Table(start));
-        }
-        let bar = crate::progress::bar(
-            (grid.cells.len() * scenarios.len() * args.runs) as u64,
-            "runs",
-        );
-        let mut cells = Vec::new();
-        for (index, cell) in grid.cells.iter().enumerate() {
+    let grid = args
+        .mismatch
+        .as_deref()
+        .map(crate::mismatch::load_grid)
+        .transpose()?;
+    // What each cell simulates; one cell, the configured vehicle, without a grid.
+    let cells: Vec<(Option<(usize, &odocab_eval::mismatch::Cell)>, SimSettings)> = match &grid {
+        None => vec![(None, settings.clone())],
+        Some(grid) => {
+            let mut base = crate::mismatch::base_table(args.vehicle.sim_config.as_deref())?;
+            if args.vehicle.surveyed_start {
+                // Under the cells, so that a cell of its own start still draws one.
+                let start: toml::Table =
+                    toml::from_str("heading_sigma_deg = 0.0\nposition_sigma_m = 0.0\n")?;
+                base.insert("start".into(), toml::Value::Table(start));
+            }
             // The lab calibrated the base vehicle; the test runs drive the cell's.
-            let settings = cell.settings(&base)?;
-            let docs = scenarios
+            grid.cells
                 .iter()
-                .map(|s| {
-                    bar.set_message(format!("{}: {}", cell.name, s.name));
-                    let on = On {
-                        vehicle: &vehicle,
-                        settings: &settings,
-                        calibration: &calibration,
-                        cell: Some((index, cell)),
-                    };
-                    run_scenario(args, &on, *s, threads, &bar)
-                })
-                .collect::<Result<Vec<_>>>()?;
-            cells.push(crate::mismatch::CellDoc::new(&cell.name, docs));
+                .enumerate()
+                .map(|(i, c)| Ok((Some((i, c)), c.settings(&base)?)))
+                .collect::<Result<_>>()?
         }
-        bar.finish_and_clear();
-        let report =
-            crate::mismatch::MismatchReport::new(calibration_doc, args.runs, args.seed, cells);
-        return crate::report::emit(&report, args.json);
-    }
-    let bar = crate::progress::bar((scenarios.len() * args.runs) as u64, "runs");
-    let mut docs = Vec::new();
-    let on = On {
-        vehicle: &vehicle,
-        settings: &settings,
-        calibration: &calibration,
-        cell: None,
     };
-    for s in scenarios {
-        bar.set_message(s.name);
-        docs.push(run_scenario(args, &on, s, threads, &bar)?);
+    let campaign = Campaign {
+        scenarios: scenarios.iter().map(|s| s.name.to_string()).collect(),
+        cells: grid
+            .as_ref()
+            .map(|g| g.cells.iter().map(|c| c.name.clone()).collect()),
+        runs: args.runs,
+        first_seed: args.seed,
+        vehicle: vehicle.name().to_string(),
+        wheel_law: args.vehicle.wheel_law.name().to_string(),
+        given: given(args)?,
+    };
+    let taken = |unit: usize| args.shard.is_none_or(|s| s.takes(unit));
+    let bar = crate::progress::bar(
+        (0..campaign.units()).filter(|&u| taken(u)).count() as u64,
+        "runs",
+    );
+    let mut results = Vec::with_capacity(cells.len());
+    for (ci, (cell, settings)) in cells.iter().enumerate() {
+        let mut per_scenario = Vec::with_capacity(scenarios.len());
+        for (si, s) in scenarios.iter().enumerate() {
+            let seeds: Vec<u64> = (0..args.runs)
+                .filter(|&r| taken(campaign.unit(ci, si, r)))
+                .map(|r| args.seed.wrapping_add(r as u64))
+                .collect();
+            bar.set_message(match cell {
+                Some((_, c)) => format!("{}: {}", c.name, s.name),
+                None => s.name.to_string(),
+            });
+            let on = On {
+                vehicle: &vehicle,
+                settings,
+                calibration: &calibration,
+                cell: *cell,
+            };
+            per_scenario.push(run_scenario(args, &on, *s, &seeds, threads, &bar)?);
+        }
+        results.push(per_scenario);
     }
     bar.finish_and_clear();
+    if let (Some(shard), Some(out)) = (args.shard, &args.out) {
+        let runs = results
+            .into_iter()
+            .enumerate()
+            .flat_map(|(cell, per_scenario)| {
+                per_scenario
+                    .into_iter()
+                    .enumerate()
+                    .flat_map(move |(scenario, runs)| {
+                        runs.into_iter().map(move |result| crate::shard::ShardRun {
+                            cell,
+                            scenario,
+                            result,
+                        })
+                    })
+            })
+            .collect();
+        return crate::shard::write(out, shard, &campaign, &calibration_doc, runs);
+    }
+    let report = campaign_report(&campaign, calibration_doc, results)?;
+    crate::report::emit(&report, args.json)
+}
+
+/// The flags that decide a campaign, as given: the files' text rather than their paths.
+fn given(args: &Args) -> Result<std::collections::BTreeMap<String, String>> {
+    let mut given = std::collections::BTreeMap::new();
+    crate::vehicle_arg::describe(&args.vehicle, &mut given)?;
+    given.insert("scenario".into(), args.name.clone());
+    if let Some(grid) = &args.mismatch {
+        let text = match grid.as_str() {
+            "default" => odocab_eval::mismatch::DEFAULT_GRID.to_string(),
+            path => std::fs::read_to_string(path).with_context(|| format!("cannot read {path}"))?,
+        };
+        given.insert("mismatch".into(), text);
+    }
+    Ok(given)
+}
+
+/// A campaign's report from its runs (`results[cell][scenario]`, in seed order): what
+/// `scenario` prints, and `merge` from the shards.
+pub(crate) fn campaign_report(
+    campaign: &Campaign,
+    calibration: CalibrationSummary,
+    results: Vec<Vec<Vec<RunResult>>>,
+) -> Result<CampaignReport> {
+    let docs = |per_scenario: Vec<Vec<RunResult>>| -> Result<Vec<ScenarioDoc>> {
+        campaign
+            .scenarios
+            .iter()
+            .zip(per_scenario)
+            .map(|(name, runs)| Ok(ScenarioDoc::new(campaign, scenario(name)?, &runs)))
+            .collect()
+    };
+    if let Some(names) = &campaign.cells {
+        let cells = names
+            .iter()
+            .zip(results)
+            .map(|(name, per_scenario)| {
+                Ok(crate::mismatch::CellDoc::new(name, docs(per_scenario)?))
+            })
+            .collect::<Result<Vec<_>>>()?;
+        return Ok(CampaignReport::Mismatch(
+            crate::mismatch::MismatchReport::new(
+                calibration,
+                campaign.runs,
+                campaign.first_seed,
+                cells,
+            ),
+        ));
+    }
+    let mut docs = docs(results.into_iter().next().unwrap_or_default())?;
     let scenarios = match docs.len() {
         1 => Scenarios::One(docs.remove(0)),
         _ => Scenarios::All { scenarios: docs },
     };
-    let report = ScenarioReport {
+    Ok(CampaignReport::Scenarios(ScenarioReport {
         scenarios,
-        calibration: calibration_doc,
-    };
-    crate::report::emit(&report, args.json)
+        calibration,
+    }))
+}
+
+/// The report of `odocab scenario` (or `merge`): the scenarios, or a mismatch grid's.
+#[derive(Serialize)]
+#[serde(untagged)]
+pub(crate) enum CampaignReport {
+    Scenarios(ScenarioReport),
+    Mismatch(crate::mismatch::MismatchReport),
+}
+
+impl Report for CampaignReport {
+    fn write_table(&self, out: &mut dyn Write) -> io::Result<()> {
+        match self {
+            CampaignReport::Scenarios(r) => r.write_table(out),
+            CampaignReport::Mismatch(r) => r.write_table(out),
+        }
+    }
 }
 
 /// What the runs drive and what the estimators are told.
@@ -512,15 +622,16 @@ struct On<'a> {
     cell: Option<(usize, &'a odocab_eval::mismatch::Cell)>,
 }
 
-/// One scenario's runs on the vehicle `on.settings` simulates, the estimators told
-/// `on.calibration`; each recorded under `--record`.
+/// The runs of `seeds` of one scenario on the vehicle `on.settings` simulates, the
+/// estimators told `on.calibration`; each recorded under `--record`.
 fn run_scenario(
     args: &Args,
     on: &On<'_>,
     s: Scenario,
+    seeds: &[u64],
     threads: usize,
     bar: &indicatif::ProgressBar,
-) -> Result<ScenarioDoc> {
+) -> Result<Vec<RunResult>> {
     let On {
         vehicle,
         settings,
@@ -550,13 +661,5 @@ fn run_scenario(
         Some(c) => c.observer(seed),
         None => Ok(None),
     };
-    let results = experiment.monte_carlo_observed(
-        args.seed,
-        args.runs,
-        threads,
-        &|| bar.inc(1),
-        &observers,
-    )?;
-    let summary = summarize(&results);
-    Ok(ScenarioDoc::new(vehicle, args, s, &results, &summary))
+    Ok(experiment.runs_of(seeds, threads, &|| bar.inc(1), &observers)?)
 }

@@ -3,13 +3,16 @@
 use odocab_model::Pose2;
 
 /// End error of one run: estimate minus truth, world frame, heading wrapped.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct EndError {
     /// x error, m.
+    #[serde(with = "crate::run_serde::nan_as_null")]
     pub x_m: f64,
     /// y error, m.
+    #[serde(with = "crate::run_serde::nan_as_null")]
     pub y_m: f64,
     /// Heading error, rad, in [−π, π).
+    #[serde(with = "crate::run_serde::nan_as_null")]
     pub theta_rad: f64,
 }
 

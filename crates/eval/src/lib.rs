@@ -30,6 +30,7 @@ pub mod metrics;
 pub mod mismatch;
 pub mod registry;
 pub mod report;
+pub mod run_serde;
 pub mod runner;
 pub mod stats;
 

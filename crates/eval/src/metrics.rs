@@ -29,17 +29,21 @@ pub struct Track {
 }
 
 /// One run's metrics for one estimator.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct RunMetrics {
     /// RMS position error over the run, m.
+    #[serde(with = "crate::run_serde::nan_as_null")]
     pub ate_m: f64,
     /// RMS position error after the rigid alignment (rotation and translation, no
     /// scale) that minimizes it, m: what is left once the start's error is forgiven.
+    #[serde(with = "crate::run_serde::nan_as_null")]
     pub ate_aligned_m: f64,
     /// RMS translation error of the motion over each [`RPE_DISTANCE_M`] of true path, %
     /// of that distance; NaN for a run shorter than that.
+    #[serde(with = "crate::run_serde::nan_as_null")]
     pub rpe_pct: f64,
     /// RMS rotation error of the same motions, °; NaN for a run shorter than that.
+    #[serde(with = "crate::run_serde::nan_as_null")]
     pub rpe_deg: f64,
     /// Mean NEES of (x, y, θ) over the run; `None` without covariance.
     pub nees: Option<f64>,

@@ -25,8 +25,8 @@ pub struct Experiment<'a> {
     pub scenario: Scenario,
 }
 
-/// The outcome of one run.
-#[derive(Clone, Debug, PartialEq)]
+/// The outcome of one run (serializable for a shard file, `crate::run_serde`).
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct RunResult {
     /// The run's seed.
     pub seed: u64,
@@ -35,8 +35,10 @@ pub struct RunResult {
     /// Simulated time, s.
     pub duration_s: f64,
     /// The true end pose.
+    #[serde(with = "crate::run_serde::pose")]
     pub truth_end: Pose2,
     /// Each estimator's name and end error, in registry order.
+    #[serde(with = "crate::run_serde::named")]
     pub end_errors: Vec<(&'static str, EndError)>,
     /// Each estimator's trajectory metrics (ATE, RPE, NEES), in registry order.
     pub metrics: Vec<RunMetrics>,
@@ -201,15 +203,33 @@ impl Experiment<'_> {
         if runs == 0 {
             return Err(EvalError::NoRuns);
         }
-        let script = self.script()?;
         let seeds: Vec<u64> = (0..runs as u64)
             .map(|i| first_seed.wrapping_add(i))
             .collect();
+        self.runs_of(&seeds, threads, run_done, observers)
+    }
+
+    /// The runs with `seeds` (any of them: a shard's share of a campaign), on up to
+    /// `threads` threads, watched as in [`monte_carlo_observed`](Self::monte_carlo_observed);
+    /// results in the order of `seeds`, identical whatever the thread count and
+    /// whichever other seeds run elsewhere. No seeds, no runs.
+    pub fn runs_of(
+        &self,
+        seeds: &[u64],
+        threads: usize,
+        run_done: &(dyn Fn() + Sync),
+        observers: &ObserverFactory<'_>,
+    ) -> Result<Vec<RunResult>> {
+        if seeds.is_empty() {
+            return Ok(Vec::new());
+        }
+        let runs = seeds.len();
+        let script = self.script()?;
         let threads = threads.clamp(1, runs);
         let chunks: Vec<Result<Vec<RunResult>>> = std::thread::scope(|scope| {
             let handles: Vec<_> = (0..threads)
                 .map(|w| {
-                    let (seeds, script) = (&seeds, &script);
+                    let script = &script;
                     scope.spawn(move || {
                         seeds
                             .iter()

@@ -51,6 +51,19 @@ fn monte_carlo_is_the_same_on_one_thread_or_three() {
     assert_eq!(seeds, [10, 11, 12, 13, 14]);
     assert_ne!(one[0].end_errors, one[1].end_errors);
     assert_eq!(experiment.monte_carlo(1, 0, 2), Err(EvalError::NoRuns));
+    // A shard's share: any seeds, in their order, each run as in the whole campaign.
+    let share = experiment
+        .runs_of(&[14, 11], 2, &|| {}, &|_| Ok(None))
+        .expect("runs");
+    assert_eq!(share, [one[4].clone(), one[1].clone()]);
+    assert_eq!(
+        experiment.runs_of(&[], 2, &|| {}, &|_| Ok(None)),
+        Ok(Vec::new())
+    );
+    // And what a shard file keeps of a run comes back exactly.
+    let text = serde_json::to_string(&one).expect("serializes");
+    let back: Vec<odocab_eval::RunResult> = serde_json::from_str(&text).expect("parses");
+    assert_eq!(back, one);
 }
 
 #[test]
