@@ -298,3 +298,66 @@ fn model_ekf_heading_variance_grows_with_the_turn() {
         instant.yaw_scale_sigma * turn
     );
 }
+
+/// `ekf` learns the gyro's bias while it drives, from its yaw windows (odometry's turn
+/// against the gyro's), with no stop to learn it at rest: turns both ways and
+/// straights, so that the bias and the gyro's scale come apart.
+#[test]
+fn ekf_learns_the_gyro_bias_on_the_move_from_odometrys_yaw() {
+    let cycab = Vehicle::cycab();
+    let bias = 0.3f64.to_radians();
+    let mut segments = vec![seg(1.0, 1.2, 0.0)];
+    for _ in 0..3 {
+        segments.extend([
+            seg(8.0, 1.2, 0.0),
+            seg(2.0, 1.2, 0.15),
+            seg(10.0, 1.2, 0.15),
+            seg(2.0, 1.2, 0.0),
+            seg(8.0, 1.2, 0.0),
+            seg(2.0, 1.2, -0.15),
+            seg(10.0, 1.2, -0.15),
+            seg(2.0, 1.2, 0.0),
+        ]);
+    }
+    let d = drive(&cycab, &segments, bias, None);
+    let mut ekf = rigid_ekf(&Calibration::nominal(&cycab));
+    run(&mut ekf, &d);
+    assert_eq!(ekf.diagnostics().still_frames, 0, "never stopped");
+    let learnt = ekf.belief().x()[odocab_filter::gyro_ekf::BIAS];
+    assert!(
+        (learnt - bias).abs() < 0.05 * bias,
+        "{} °/s for {} °/s",
+        learnt.to_degrees(),
+        bias.to_degrees()
+    );
+}
+
+/// The compass pulls a wrong start heading back, as far as its bias's prior lets it:
+/// started 3° off (its start prior 5°) beside a compass known to 0.5°, `ekf` ends
+/// within 0.3° of the truth; without the compass it keeps the 3°.
+#[test]
+fn the_compass_corrects_a_wrong_start_heading() {
+    let cycab = Vehicle::cycab();
+    let mut d = drive(&cycab, &straight(1.5, 20.0), 0.0, None);
+    for (k, (frame, truth)) in d.frames.iter_mut().zip(&d.truth).enumerate() {
+        if k % 50 == 0 {
+            frame.compass_rad = Some(truth.theta);
+        }
+    }
+    let mut cal = Calibration::nominal(&cycab);
+    cal.start.heading_sigma_rad = 5f64.to_radians();
+    let start = Pose2::new(0.0, 0.0, -3f64.to_radians());
+    let end_heading = |use_compass: bool| {
+        let settings = EkfSettings {
+            mass_kg: 0.0,
+            use_compass,
+            compass_bias_sigma_rad: 0.5f64.to_radians(),
+            ..EkfSettings::default()
+        };
+        let mut ekf = GyroEkf::with_settings(&cal, start, settings).expect("valid");
+        run(&mut ekf, &d).theta.to_degrees().abs()
+    };
+    let (with, without) = (end_heading(true), end_heading(false));
+    assert!(with < 0.3, "with the compass {with}°");
+    assert!((without - 3.0).abs() < 0.05, "without {without}°");
+}

@@ -218,3 +218,30 @@ fn a_reused_steer_geometry_gives_the_same_increment() {
         .increment_with(&rotations, &SteerGeometry::unset())
         .is_err());
 }
+
+/// The seed's travel angle is R's true one, sign included: β = −kφ, so on a
+/// four-wheel-steering vehicle turning left (φ > 0) R moves to the right of its heading
+/// (digest §6), and not at all sideways with k = 0.
+#[test]
+fn the_seed_odometry_moves_r_along_its_true_travel_angle() {
+    for (k, phi) in [(1.0, 0.3), (1.0, -0.2), (0.5, 0.25), (0.0, 0.3)] {
+        let v = four_ws(1.2, 0.95, 0.2, k, 23.0);
+        let inc = SeedOdometry::new(&v)
+            .increment(1.0, 1.2, phi)
+            .expect("finite");
+        let truth = motion(&v, 1.0, phi).rear_angle;
+        assert!(
+            close(inc.beta, truth, 1e-15),
+            "k {k} φ {phi}: {} vs {truth}",
+            inc.beta
+        );
+        assert!(close(inc.beta, -k * phi, 1e-15));
+    }
+    // Turning left on the Cycab: the first metre ends to the right of R's heading.
+    let v = four_ws(1.2, 0.95, 0.2, 1.0, 23.0);
+    let step = SeedOdometry::new(&v)
+        .increment(1.0, 1.0, 0.3)
+        .expect("finite");
+    let end = integrate(Pose2::default(), step, Integration::ExactArc);
+    assert!(end.y < 0.0 && end.x > 0.0, "{end:?}");
+}

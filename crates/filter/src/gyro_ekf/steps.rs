@@ -18,6 +18,13 @@ fn lock_scrub(beta: f64, beta_s: f64) -> f64 {
     1.0 + (beta / beta_s).powi(4)
 }
 
+/// f(x), the pose rows of F, and Q.
+type Transition = (
+    SVector<f64, STATES>,
+    SMatrix<f64, 3, STATES>,
+    SMatrix<f64, STATES, STATES>,
+);
+
 /// The smallest share of the configured gyro noise a standstill may measure.
 const STILL_NOISE_FLOOR: f64 = 0.25;
 
@@ -119,9 +126,24 @@ impl GyroEkf {
         geometry: &SteerGeometry,
         dt: f64,
     ) -> Result<(), FilterError> {
+        let x = *self.filter.state().x();
+        let (x_new, f, q) = self.transition(&x, heading, geometry, dt);
+        self.filter.predict_top_rows(x_new, &f, &q)
+    }
+
+    /// The time update of `x` over one frame: f(x), the pose's three rows of its
+    /// Jacobian F (the rest is the identity; the slide's own dependence on the state is
+    /// left out, as a small correction) and Q.
+    fn transition(
+        &self,
+        x: &SVector<f64, STATES>,
+        heading: Heading,
+        geometry: &SteerGeometry,
+        dt: f64,
+    ) -> Transition {
         let beta = geometry.beta;
         let s = &self.settings;
-        let x = *self.filter.state().x();
+        let x = *x;
         let gyro_scale = 1.0 / (1.0 + x[GYRO_SCALE]);
         // (Δθ, its variance, ∂Δθ/∂b, ∂Δθ/∂c, ∂Δθ/∂g, ∂Δθ/∂k)
         let (dtheta, q_theta, d_bias, d_curv, d_gyro_scale, d_scale) = match heading {
@@ -204,7 +226,7 @@ impl GyroEkf {
         x_new[X] = next.x;
         x_new[Y] = next.y;
         x_new[THETA] = next.theta;
-        self.filter.predict_top_rows(x_new, &f, &q)
+        (x_new, f, q)
     }
 
     /// Stopped: v = 0, and the gyro reads its bias.
@@ -316,6 +338,56 @@ impl GyroEkf {
         );
         if !self.filter.update(&m, &Vector1::new(heading)).is_accepted() {
             self.diagnostics.compass_gated += 1;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::gyro_ekf::{EkfSettings, GyroEkf};
+    use crate::Calibration;
+    use odocab_model::Vehicle;
+
+    /// F's pose rows are the Jacobian of f (central differences), for the gyro's and
+    /// odometry's heading and every state: a sign or a factor wrong in any column
+    /// (the distance scale's, the bias's, the gyro scale's…) would show. The slide model
+    /// off (no stiffness), since F leaves the slide's own dependence out.
+    #[test]
+    fn the_pose_rows_of_f_are_the_jacobian_of_the_transition() {
+        let cycab = Vehicle::cycab();
+        let settings = EkfSettings {
+            mass_kg: 0.0,
+            cornering_n_per_rad: 0.0,
+            ..EkfSettings::default()
+        };
+        let ekf = GyroEkf::with_settings(&Calibration::nominal(&cycab), Pose2::default(), settings)
+            .expect("valid");
+        let geometry = SteerGeometry::unset().at(&cycab, 0.2);
+        let x = SVector::<f64, STATES>::from_column_slice(&[
+            1.0, -2.0, 0.7, 1.4, 0.004, 0.003, 0.001, 0.02, -0.006,
+        ]);
+        for heading in [Heading::Gyro(0.35), Heading::Odometry(0.004, 0.003)] {
+            let (_, f, _) = ekf.transition(&x, heading, &geometry, 0.002);
+            for j in 0..STATES {
+                // Large enough that the pose's rounding (1e-16 of a metre) stays
+                // below the tolerance, small enough for f's curvature.
+                let h = 1e-3 * x[j].abs().max(1e-2);
+                let (mut up, mut down) = (x, x);
+                up[j] += h;
+                down[j] -= h;
+                let (xu, ..) = ekf.transition(&up, heading, &geometry, 0.002);
+                let (xd, ..) = ekf.transition(&down, heading, &geometry, 0.002);
+                for i in 0..3 {
+                    let numeric = (xu[i] - xd[i]) / (2.0 * h);
+                    let err = (f[(i, j)] - numeric).abs();
+                    assert!(
+                        err <= 1e-4 * numeric.abs() + 1e-12,
+                        "{heading:?}: ∂x{i}/∂x{j} = {} against {numeric}",
+                        f[(i, j)]
+                    );
+                }
+            }
         }
     }
 }
