@@ -179,28 +179,12 @@ fn at_point(e: Estimate, p: [f64; 2]) -> Estimate {
 fn compare(recorded: &EstimateEntry, estimator: &dyn Estimator, out: &mut Reproduction) {
     let now = estimator.estimate();
     // Pose, then the covariance's upper triangle (what the recording keeps).
-    let mut a = [
-        recorded.pose.x,
-        recorded.pose.y,
-        recorded.pose.theta,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-    ];
-    let mut b = [
-        now.pose.x,
-        now.pose.y,
-        now.pose.theta,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-    ];
+    let components = |p: odocab_model::Pose2| {
+        let mut v = [0.0; 9];
+        v[..3].copy_from_slice(&[p.x, p.y, p.theta]);
+        v
+    };
+    let (mut a, mut b) = (components(recorded.pose), components(now.pose));
     match (recorded.covariance, now.covariance) {
         (Some(c), Some(p)) => {
             for (i, (r, k)) in [(0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2)]

@@ -51,6 +51,12 @@ pub struct StartPrior {
 }
 
 impl StartPrior {
+    /// The prior variances of (x, y, θ), the start of every filter's P₀.
+    pub fn variances(&self) -> [f64; 3] {
+        let position = self.position_sigma_m.powi(2);
+        [position, position, self.heading_sigma_rad.powi(2)]
+    }
+
     /// A surveyed start: 1 mm and 0.01°. Never exactly zero, which would leave the
     /// covariance singular while the vehicle stands.
     pub const SURVEYED: StartPrior = StartPrior {

@@ -99,13 +99,8 @@ impl ModelEkf {
     ) -> Result<ModelEkf, FilterError> {
         let vehicle = calibration.vehicle.clone();
         let x0 = Vector5::new(start.x, start.y, start.theta, 0.0, 0.0);
-        let (position, heading) = (
-            calibration.start.position_sigma_m.powi(2),
-            calibration.start.heading_sigma_rad.powi(2),
-        );
-        let p0 = SMatrix::<f64, 5, 5>::from_diagonal(&Vector5::new(
-            position, position, heading, 1e-4, 1e-4,
-        ));
+        let [vx, vy, vtheta] = calibration.start.variances();
+        let p0 = SMatrix::<f64, 5, 5>::from_diagonal(&Vector5::new(vx, vy, vtheta, 1e-4, 1e-4));
         Ok(ModelEkf {
             odometry: WheelOdometry::new(&vehicle),
             reader: WheelReader::new(&vehicle)?.with_steer(calibration.steer),

@@ -90,11 +90,8 @@ impl SeedEkf {
         noise: SeedNoise,
     ) -> Result<SeedEkf, FilterError> {
         let x0 = Vector4::new(start.x, start.y, start.theta, 0.0);
-        let (position, heading) = (
-            calibration.start.position_sigma_m.powi(2),
-            calibration.start.heading_sigma_rad.powi(2),
-        );
-        let p0 = Matrix4::from_diagonal(&Vector4::new(position, position, heading, 0.1));
+        let [vx, vy, vtheta] = calibration.start.variances();
+        let p0 = Matrix4::from_diagonal(&Vector4::new(vx, vy, vtheta, 0.1));
         let rate = LinearMeasurement::new(
             Matrix1x4::new(0.0, 0.0, 0.0, 1.0),
             Matrix1::new(noise.gyro_sigma_rad_s.powi(2)),

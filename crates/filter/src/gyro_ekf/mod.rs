@@ -172,9 +172,7 @@ impl GyroEkf {
         x0[THETA] = start.theta;
         x0[BIAS] = calibration.gyro_bias_rad_s;
         let mut var = SVector::<f64, STATES>::zeros();
-        var[X] = calibration.start.position_sigma_m.powi(2);
-        var[Y] = var[X];
-        var[THETA] = calibration.start.heading_sigma_rad.powi(2);
+        [var[X], var[Y], var[THETA]] = calibration.start.variances();
         var[GYRO_SCALE] = calibration.gyro_scale_sigma.powi(2);
         var[SPEED] = 1e-4;
         var[BIAS] = calibration.gyro_bias_sigma_rad_s.powi(2);
