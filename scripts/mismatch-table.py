@@ -21,7 +21,7 @@ def main():
     cells = doc["cells"]
     scenarios = [s["scenario"] for s in cells[0]["scenarios"]]
     print(f"{doc['runs']} runs a cell from seed {doc['first_seed']}.\n")
-    for name in ["ekf", "model-ekf", "ekf-oracle"]:
+    for name in ["ekf", "ekf-smoother", "model-ekf", "ekf-oracle"]:
         print(f"Mean NEES of `{name}` (* overconfident, ~ conservative):\n")
         print("| cell | " + " | ".join(scenarios) + " |")
         print("|---|" + "---|" * len(scenarios))
@@ -44,7 +44,7 @@ def main():
     print(f"\nOf {entries} cell × scenario × filter entries: "
           f"{len(doc['overconfident'])} overconfident, "
           f"{len(doc['conservative'])} conservative.")
-    for name in ["ekf", "model-ekf", "ekf-oracle", "seed-ekf"]:
+    for name in ["ekf", "ekf-smoother", "model-ekf", "ekf-oracle", "seed-ekf"]:
         over = sum(1 for f in doc["overconfident"] if f.endswith(f" / {name}"))
         cons = sum(1 for f in doc["conservative"] if f.endswith(f" / {name}"))
         print(f"- `{name}`: {over} overconfident, {cons} conservative")

@@ -19,8 +19,10 @@ pub fn header(
     setups: &[Setup],
     config: BTreeMap<String, String>,
 ) -> Result<RecordingHeader> {
+    // The offline estimators' estimates come late: a recording leaves them out.
     let estimators = setups
         .iter()
+        .filter(|s| !odocab_eval::registry::OFFLINE.contains(&s.name))
         .map(|s| {
             Ok(EstimatorSetup {
                 name: s.name.to_string(),

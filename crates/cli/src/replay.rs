@@ -9,7 +9,7 @@ use crate::report::Report;
 use crate::scenario::EstimatorDocs;
 use anyhow::{bail, Context, Result};
 use odocab_eval::filter::Calibration;
-use odocab_eval::registry::{Setup, NAMES};
+use odocab_eval::registry::{Setup, NAMES, OFFLINE};
 use odocab_eval::summarize;
 use odocab_log::recording::{read_recording, ReadMode, Recording};
 use odocab_model::Pose2;
@@ -23,8 +23,8 @@ pub struct Args {
     /// The recording: an MCAP file (`odocab sim --record`), or a CSV run (native
     /// columns, or a foreign file with --mapping; docs/formats.md).
     file: PathBuf,
-    /// An estimator to run (repeatable). Default: the recording's; for a CSV run every
-    /// estimator but ekf-oracle.
+    /// An estimator to run (repeatable). Default: the recording's and ekf-smoother; for
+    /// a CSV run odometry, seed-ekf, ekf and ekf-smoother.
     #[arg(long = "estimator", value_name = "NAME")]
     estimators: Vec<String>,
     /// A calibration file (docs/formats.md) for the estimators instead of what the
@@ -152,7 +152,14 @@ fn choose(args: &Args, source: &Recording) -> Result<(Vec<Setup>, Vec<Option<u8>
         })
         .collect::<Result<_>>()?;
     let names: Vec<String> = if args.estimators.is_empty() {
-        recorded.iter().map(|(s, _)| s.name.to_string()).collect()
+        // Replay is offline: the smoother too, on ekf's setup.
+        let mut names: Vec<String> = recorded.iter().map(|(s, _)| s.name.to_string()).collect();
+        for offline in OFFLINE {
+            if !names.iter().any(|n| n == offline) {
+                names.push(offline.to_string());
+            }
+        }
+        names
     } else {
         args.estimators.clone()
     };

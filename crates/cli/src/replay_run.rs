@@ -4,9 +4,9 @@
 //! recording holds.
 
 use anyhow::Result;
-use odocab_eval::filter::{Estimate, Estimator};
-use odocab_eval::metrics::Track;
+use odocab_eval::filter::Estimator;
 use odocab_eval::registry::{build_all, Setup};
+use odocab_eval::tracks::{estimate_at_point, Tracks};
 use odocab_eval::{EndError, RunResult};
 use odocab_log::recording::{CommandEntry, Entry, EstimateEntry, RecordSender, TruthEntry};
 use odocab_model::{DriveCommand, Pose2, SensorFrame};
@@ -61,9 +61,8 @@ pub struct Replayed {
 /// Replays `input`, pushing what a recording of the replay holds to `record`.
 pub fn replay(input: &Input<'_>, record: Option<&RecordSender>) -> Result<Replayed> {
     let mut estimators = build_all(input.setups)?;
-    let mut tracks = vec![Track::with_capacity(input.truth.len() + 1); estimators.len()];
+    let mut tracks = Tracks::new(&estimators, input.truth.len() + 1, input.tracker);
     let mut truth_path = Vec::with_capacity(input.truth.len());
-    let mut paths = vec![Vec::with_capacity(input.truth.len()); estimators.len()];
     let mut reproduction = Reproduction::default();
     let (mut ci, mut ti, mut ri) = (0, 0, 0);
     let mut given = DriveCommand::default();
@@ -93,20 +92,14 @@ pub fn replay(input: &Input<'_>, record: Option<&RecordSender>) -> Result<Replay
             let t = input.truth[ti];
             let secs = t.truth_time.as_secs_f64();
             truth_path.push((secs, t.pose));
-            for ((track, path), e) in tracks.iter_mut().zip(&mut paths).zip(&estimators) {
-                let est = match input.tracker {
-                    Some(point) => at_point(e.estimate(), point),
-                    None => e.estimate(),
-                };
-                track.record(secs, t.path_length_m, t.pose, &est);
-                path.push((secs, est.pose));
-            }
+            tracks.sample(frame.time, secs, t.path_length_m, t.pose, &estimators);
             if let Some(r) = record {
                 let truth = Some((t.truth_time, t.pose, t.path_length_m));
                 odocab_server::record_tap::push_estimates(r, frame.time, truth, &estimators);
             }
             ti += 1;
         }
+        tracks.collect(&mut estimators);
         while ri < input.recorded.len() && input.recorded[ri].time < frame.time {
             ri += 1;
         }
@@ -118,6 +111,7 @@ pub fn replay(input: &Input<'_>, record: Option<&RecordSender>) -> Result<Replay
             ri += 1;
         }
     }
+    tracks.finish(&mut estimators);
     if let (Some(r), Some(end)) = (record, input.end) {
         r.push(Entry::End(end));
     }
@@ -126,7 +120,7 @@ pub fn replay(input: &Input<'_>, record: Option<&RecordSender>) -> Result<Replay
         .map(|e| (e.name(), e.estimate().pose))
         .collect();
     let compared_at = |e: &dyn Estimator| match input.tracker {
-        Some(point) => at_point(e.estimate(), point).pose,
+        Some(point) => estimate_at_point(e.estimate(), point).pose,
         None => e.estimate().pose,
     };
     let end = input.end.or(input.truth.last().copied());
@@ -144,14 +138,14 @@ pub fn replay(input: &Input<'_>, record: Option<&RecordSender>) -> Result<Replay
                 )
             })
             .collect(),
-        metrics: tracks.iter().map(Track::metrics).collect(),
+        metrics: tracks.metrics(),
     });
     let mut trajectories = vec![("truth".to_string(), truth_path)];
     trajectories.extend(
         estimators
             .iter()
-            .zip(paths)
-            .map(|(e, p)| (e.name().to_string(), p)),
+            .zip(tracks.tracks())
+            .map(|(e, t)| (e.name().to_string(), t.estimates().collect())),
     );
     Ok(Replayed {
         result: result.filter(|_| !input.truth.is_empty() || input.end.is_some()),
@@ -160,19 +154,6 @@ pub fn replay(input: &Input<'_>, record: Option<&RecordSender>) -> Result<Replay
         estimator_errors: errors,
         trajectories,
     })
-}
-
-/// An estimate of R moved to the body point `p`: the point's position, R's heading,
-/// the covariance carried through the move's Jacobian.
-fn at_point(e: Estimate, p: [f64; 2]) -> Estimate {
-    let (s, c) = e.pose.theta.sin_cos();
-    let (dx, dy) = (c * p[0] - s * p[1], s * p[0] + c * p[1]);
-    let j = nalgebra::Matrix3::new(1.0, 0.0, -dy, 0.0, 1.0, dx, 0.0, 0.0, 1.0);
-    Estimate {
-        pose: Pose2::new(e.pose.x + dx, e.pose.y + dy, e.pose.theta),
-        covariance: e.covariance.map(|cov| j * cov * j.transpose()),
-        ..e
-    }
 }
 
 /// Compares a recorded estimate with the replayed estimator's, component by component.

@@ -34,6 +34,18 @@ fn record(file: &str, procedure: &str) -> Value {
     ])
 }
 
+/// A replay's table without `ekf-smoother` (offline: replayed by default, never live),
+/// checking that it is there.
+fn onboard(replay: &Value) -> Value {
+    let mut table = replay["estimators"].clone();
+    let map = table.as_object_mut().expect("a table");
+    let smoother = map
+        .remove("ekf-smoother")
+        .expect("the smoother replayed too");
+    assert!(smoother["ate_m"]["median"].as_f64().is_some(), "{smoother}");
+    table
+}
+
 fn reproduced(replay: &Value) -> u64 {
     let r = &replay["reproduction"];
     let compared = r["compared"].as_u64().expect("compared");
@@ -60,18 +72,15 @@ fn a_sim_recording_replays_to_the_live_estimates_and_table() {
         "{}",
         replay["reproduction"]
     );
-    assert_eq!(
-        replay["estimators"], live["estimators"],
-        "the live table again"
-    );
+    assert_eq!(onboard(&replay), live["estimators"], "the live table again");
     assert!(replay["damage"].is_null());
     // A replay recorded, then replayed: the same estimates once more.
     let again = path(&dir, "again.mcap");
     let replay2 = json(&["replay", &file, "--record", &again, "--json"]);
-    assert_eq!(replay2["estimators"], live["estimators"]);
+    assert_eq!(onboard(&replay2), live["estimators"]);
     let replay3 = json(&["replay", &again, "--json"]);
     assert!(reproduced(&replay3) > 0);
-    assert_eq!(replay3["estimators"], live["estimators"]);
+    assert_eq!(onboard(&replay3), live["estimators"]);
     std::fs::remove_dir_all(&dir).ok();
 }
 
@@ -97,7 +106,7 @@ fn every_estimate_can_be_recorded_and_is_reproduced() {
     let cycles = live["cycles"].as_u64().expect("cycles");
     // Every estimator after every tick.
     assert_eq!(reproduced(&replay), 5 * cycles);
-    assert_eq!(replay["estimators"], live["estimators"]);
+    assert_eq!(onboard(&replay), live["estimators"]);
     fails_with_one_line(
         &[
             "sim",
@@ -228,6 +237,9 @@ fn a_csv_run_replays_against_its_truth() {
     let at_tracker = ate(&["--tracker", "0.5,0"], "ekf");
     assert!(at_tracker < 0.6, "{at_tracker}");
     assert!(ate(&["--tracker", "0.5,0"], "odometry") < 0.6);
+    // The smoother is replayed on a CSV run too, at the tracker like the others.
+    let smoothed = ate(&["--tracker", "0.5,0"], "ekf-smoother");
+    assert!(smoothed < 0.6, "{smoothed}");
     assert!(ate(&[], "ekf") > at_tracker + 0.2);
     fails_with_one_line(&["replay", &run, "--estimator", "ekf-oracle"], "no oracle");
     // A bad row: the file and its line.

@@ -16,6 +16,8 @@
 //! - [`metrics`]: ATE, RPE per distance and NEES of each run, sampled at 10 Hz, and
 //!   the NEES test over runs (the interval of its expectation from the runs' spread
 //!   against a tolerance band).
+//! - [`tracks`]: every estimator's [`Track`](metrics::Track) sampled at the same truth
+//!   instants, a delayed estimator's (`ekf-smoother`) matched when it settles them.
 //! - [`stats`] and [`report`]: medians and 95th percentiles over runs.
 //! - [`mismatch`]: grids of simulated vehicles that differ from what the estimators
 //!   were told, for mismatch campaigns.
@@ -33,6 +35,7 @@ pub mod report;
 pub mod run_serde;
 pub mod runner;
 pub mod stats;
+pub mod tracks;
 
 pub use calibration_drive::CalibrationDrive;
 pub use end_error::EndError;
@@ -43,3 +46,4 @@ pub use odocab_filter as filter;
 pub use odocab_sim as sim;
 pub use report::{summarize, EstimatorSummary, Summary};
 pub use runner::{Experiment, Observation, ObserverFactory, RunObserver, RunResult};
+pub use tracks::Tracks;

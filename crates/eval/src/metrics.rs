@@ -15,6 +15,7 @@ pub const NEES_FROM_S: f64 = 1.0;
 
 #[derive(Clone, Copy, Debug)]
 struct Sample {
+    time_s: f64,
     distance_m: f64,
     truth: Pose2,
     estimate: Pose2,
@@ -77,6 +78,7 @@ impl Track {
     /// Records one sample at `time_s`, `distance_m` along the true path.
     pub fn record(&mut self, time_s: f64, distance_m: f64, truth: Pose2, estimate: &Estimate) {
         self.samples.push(Sample {
+            time_s,
             distance_m,
             truth,
             estimate: estimate.pose,
@@ -87,6 +89,11 @@ impl Track {
                 self.nees_count += 1;
             }
         }
+    }
+
+    /// The sampled estimates as (time s, pose), for a trajectory file.
+    pub fn estimates(&self) -> impl Iterator<Item = (f64, Pose2)> + '_ {
+        self.samples.iter().map(|s| (s.time_s, s.estimate))
     }
 
     /// The run's metrics.

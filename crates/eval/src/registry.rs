@@ -1,4 +1,6 @@
-//! Every estimator the evaluation runs. Adding one is one line in [`estimators`].
+//! Every estimator the evaluation runs. Adding one is one line in [`setups`] (the
+//! onboard ones) or [`campaign_setups`] (the offline ones: `ekf-smoother`, whose
+//! estimates come late).
 //!
 //! `ekf-oracle` is `ekf` given the simulator's true parameters through its calibration
 //! ([`oracle_calibration`]): the only place where truth reaches an estimator, as a
@@ -6,8 +8,8 @@
 
 use crate::error::{EvalError, Result};
 use odocab_filter::{
-    with_wheel_radii, Calibration, Estimator, GyroEkf, ModelEkf, OdometryEstimator, SeedEkf,
-    StartPrior,
+    with_wheel_radii, Calibration, EkfSmoother, Estimator, GyroEkf, ModelEkf, OdometryEstimator,
+    SeedEkf, StartPrior,
 };
 use odocab_model::{Pose2, Vehicle, WheelLaw};
 use odocab_sim::{SimSettings, Simulator};
@@ -20,12 +22,39 @@ const ORACLE_GYRO_SCALE_SIGMA: f64 = 1e-4;
 /// bumps and the tyres' slip, 0.05 %.
 const ORACLE_SCALE_SIGMA: f64 = 5e-4;
 
-/// A fresh instance of every estimator on `sim`'s run, all given `calibration` and
-/// starting at the run's nominal start, as uncertain as `calibration.start` says (but
-/// `ekf-oracle`, given the truth and the true start as if surveyed). Each run gets its own; the
-/// vector is built once per run, outside the 500 Hz loop.
+/// A fresh instance of every onboard estimator on `sim`'s run ([`setups`]): all given
+/// `calibration` and starting at the run's nominal start, as uncertain as
+/// `calibration.start` says (but `ekf-oracle`, given the truth and the true start as if
+/// surveyed). Each run gets its own; the vector is built once per run, outside the
+/// 500 Hz loop.
 pub fn estimators(calibration: &Calibration, sim: &Simulator) -> Result<Vec<Box<dyn Estimator>>> {
     build_all(&setups(calibration, sim)?)
+}
+
+/// The same for a campaign: the onboard estimators, then the offline ones
+/// ([`campaign_setups`]).
+pub fn campaign_estimators(
+    calibration: &Calibration,
+    sim: &Simulator,
+) -> Result<Vec<Box<dyn Estimator>>> {
+    build_all(&campaign_setups(calibration, sim)?)
+}
+
+/// The estimators run offline only, after the onboard ones in a campaign: their
+/// estimates of a frame come later ([`Estimator::is_delayed`]), so the vehicle's
+/// runtime and its recordings leave them out.
+pub const OFFLINE: &[&str] = &["ekf-smoother"];
+
+/// The setups of a campaign: the onboard ones ([`setups`]), then `ekf-smoother` on
+/// `ekf`'s.
+pub fn campaign_setups(calibration: &Calibration, sim: &Simulator) -> Result<Vec<Setup>> {
+    let mut all = setups(calibration, sim)?;
+    let smoother = all.iter().find(|s| s.name == "ekf").map(|ekf| Setup {
+        name: "ekf-smoother",
+        ..ekf.clone()
+    });
+    all.extend(smoother);
+    Ok(all)
 }
 
 /// Every estimator of `setups`, built.
@@ -48,7 +77,8 @@ pub struct Setup {
     pub start: Pose2,
 }
 
-/// The estimators of [`estimators`], unbuilt.
+/// The onboard estimators of a run, unbuilt: what the vehicle's runtime runs and its
+/// recordings hold.
 pub fn setups(calibration: &Calibration, sim: &Simulator) -> Result<Vec<Setup>> {
     let start = sim.nominal_start();
     let oracle = oracle_calibration(sim.vehicle(), sim)?;
@@ -71,7 +101,14 @@ pub fn setups(calibration: &Calibration, sim: &Simulator) -> Result<Vec<Setup>> 
 }
 
 /// Every estimator name [`build`] knows, in table order.
-pub const NAMES: &[&str] = &["odometry", "seed-ekf", "model-ekf", "ekf", "ekf-oracle"];
+pub const NAMES: &[&str] = &[
+    "odometry",
+    "seed-ekf",
+    "model-ekf",
+    "ekf",
+    "ekf-oracle",
+    "ekf-smoother",
+];
 
 /// The estimator called `name`, given `calibration`, starting at `start`.
 pub fn build(name: &str, calibration: &Calibration, start: Pose2) -> Result<Box<dyn Estimator>> {
@@ -81,6 +118,7 @@ pub fn build(name: &str, calibration: &Calibration, start: Pose2) -> Result<Box<
         "model-ekf" => Box::new(ModelEkf::new(calibration, start)?),
         "ekf" => Box::new(GyroEkf::new(calibration, start)?),
         "ekf-oracle" => Box::new(GyroEkf::new(calibration, start)?.named("ekf-oracle")),
+        "ekf-smoother" => Box::new(EkfSmoother::new(calibration, start)?),
         other => {
             return Err(EvalError::Invalid(format!(
                 "unknown estimator {other:?}; known: {}",
@@ -112,8 +150,27 @@ pub fn oracle_calibration(vehicle: &Vehicle, sim: &Simulator) -> Result<Calibrat
 /// The names of the estimators, in table order.
 pub fn names(vehicle: &Vehicle) -> Result<Vec<&'static str>> {
     let sim = Simulator::new(vehicle, &SimSettings::default(), WheelLaw::Separate, 0)?;
-    Ok(estimators(&Calibration::nominal(vehicle), &sim)?
+    Ok(campaign_estimators(&Calibration::nominal(vehicle), &sim)?
         .iter()
         .map(|e| e.name())
         .collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `OFFLINE` (what recordings and the runtime leave out, by name) and
+    /// `Estimator::is_delayed` (what the record tap skips, by estimator) say the same,
+    /// or a recording's slots would not match its header.
+    #[test]
+    fn the_offline_estimators_are_exactly_the_delayed_ones() {
+        let cycab = Vehicle::cycab();
+        let calibration = Calibration::nominal(&cycab);
+        for name in NAMES {
+            let e = build(name, &calibration, Pose2::default()).expect("known");
+            assert_eq!(e.is_delayed(), OFFLINE.contains(name), "{name}");
+            assert_eq!(e.name(), *name);
+        }
+    }
 }

@@ -2,8 +2,9 @@
 
 use crate::end_error::EndError;
 use crate::error::{EvalError, Result};
-use crate::metrics::{RunMetrics, Track};
-use crate::registry::estimators;
+use crate::metrics::RunMetrics;
+use crate::registry::campaign_estimators;
+use crate::tracks::Tracks;
 use odocab_filter::{Calibration, Estimator};
 use odocab_model::{ActuatorCommand, DriveCommand, Pose2, SensorFrame, Vehicle, WheelLaw};
 use odocab_sim::{Scenario, Script, SimSettings, Simulator, Truth, ALIGN_S};
@@ -115,13 +116,19 @@ impl Experiment<'_> {
         F: FnMut(&Observation<'_>),
     {
         let mut sim = Simulator::new(self.vehicle, self.settings, self.law, seed)?;
-        let mut estimators = estimators(self.calibration, &sim)?;
-        let mut tracks = vec![Track::default(); estimators.len()];
-        let record = |tracks: &mut [Track], truth: &Truth, estimators: &[Box<dyn Estimator>]| {
-            for (t, e) in tracks.iter_mut().zip(estimators) {
-                let time = truth.time.as_secs_f64();
-                t.record(time, truth.path_length_m, truth.pose, &e.estimate());
-            }
+        let mut estimators = campaign_estimators(self.calibration, &sim)?;
+        let frames = (script.duration_s() / sim.period().as_secs_f64()).ceil() as u64;
+        let mut tracks = Tracks::new(&estimators, (frames / SAMPLE_EVERY + 2) as usize, None);
+        let sample = |tracks: &mut Tracks, sim: &Simulator, estimators: &[Box<dyn Estimator>]| {
+            let truth = sim.truth();
+            let time = truth.time.as_secs_f64();
+            tracks.sample(
+                sim.frame().time,
+                time,
+                truth.path_length_m,
+                truth.pose,
+                estimators,
+            );
         };
         // Nothing is commanded before the first frame, as on the vehicle: its runtime
         // hands the estimators the command in force, and none is yet.
@@ -137,9 +144,8 @@ impl Experiment<'_> {
             estimators: &estimators,
         });
         let mut command = script.command_at(sim.frame().time);
-        record(&mut tracks, &sim.truth(), &estimators);
-        let period = sim.period().as_secs_f64();
-        let frames = (script.duration_s() / period).ceil() as u64;
+        sample(&mut tracks, &sim, &estimators);
+        tracks.collect(&mut estimators);
         for k in 1..=frames {
             // What `Simulator::step` does, with the actuators kept for the observer.
             let actuators = ActuatorCommand::from_drive(
@@ -161,10 +167,12 @@ impl Experiment<'_> {
                 estimators: &estimators,
             });
             if k % SAMPLE_EVERY == 0 || k == frames {
-                record(&mut tracks, &sim.truth(), &estimators);
+                sample(&mut tracks, &sim, &estimators);
             }
+            tracks.collect(&mut estimators);
             command = script.command_at(sim.frame().time);
         }
+        tracks.finish(&mut estimators);
         let truth = sim.truth();
         Ok(RunResult {
             seed,
@@ -175,7 +183,7 @@ impl Experiment<'_> {
                 .iter()
                 .map(|e| (e.name(), EndError::between(e.estimate().pose, truth.pose)))
                 .collect(),
-            metrics: tracks.iter().map(Track::metrics).collect(),
+            metrics: tracks.metrics(),
         })
     }
 

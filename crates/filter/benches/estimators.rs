@@ -1,7 +1,8 @@
 //! `ekf` speed: one step of the filter core at its size (8 states: predict + one scalar
 //! update), one full `ekf` frame (encoders, least-squares odometry, predict, updates),
 //! and the replay of one hour of 500 Hz frames held in memory, with `odometry` replayed
-//! beside it as the baseline.
+//! beside it as the baseline; `ekf-smoother`'s frame and hour (its settled estimates
+//! taken as they come), against `ekf`'s in the same run.
 //!
 //! `cargo bench -p odocab-filter --bench estimators`
 
@@ -12,7 +13,8 @@ use common::{drive, lap, Drive};
 use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::{SMatrix, SVector};
 use odocab_filter::{
-    Calibration, Ekf, Estimator, Gate, Gaussian, GyroEkf, Linearized, OdometryEstimator,
+    Calibration, Ekf, EkfSmoother, Estimator, Gate, Gaussian, GyroEkf, Linearized,
+    OdometryEstimator,
 };
 use odocab_model::{Pose2, Vehicle};
 use std::hint::black_box;
@@ -61,6 +63,14 @@ fn replay_frames<E: Estimator>(make: &dyn Fn() -> E, d: &Drive, iters: u64) -> D
         let start = Instant::now();
         for (f, c) in d.frames[..n].iter().zip(&d.commands) {
             let _ = black_box(e.update(black_box(f), c));
+            while let Some(s) = e.settled() {
+                black_box(s);
+            }
+        }
+        // A smoother settles the frames it still holds (a filter: nothing to do).
+        e.finish();
+        while let Some(s) = e.settled() {
+            black_box(s);
         }
         total += start.elapsed();
         left -= n;
@@ -80,6 +90,11 @@ fn frame_step(c: &mut Criterion) {
     });
     c.bench_function("odometry frame", |b| {
         b.iter_custom(|iters| replay_frames(&make_odo, &d, iters))
+    });
+    let make_smoother =
+        || EkfSmoother::new(&cal, Pose2::default()).unwrap_or_else(|_| unreachable!());
+    c.bench_function("ekf-smoother frame (ekf, then the backward passes)", |b| {
+        b.iter_custom(|iters| replay_frames(&make_smoother, &d, iters))
     });
 }
 
@@ -103,6 +118,23 @@ fn hour_replay(c: &mut Criterion) {
                 let _ = black_box(e.update(f, c));
             }
             black_box(e.estimate())
+        })
+    });
+    group.bench_function("ekf-smoother", |b| {
+        b.iter(|| {
+            let mut e = EkfSmoother::new(&cal, Pose2::default()).unwrap_or_else(|_| unreachable!());
+            let mut last = None;
+            for (f, c) in d.frames.iter().zip(&d.commands) {
+                let _ = black_box(e.update(f, c));
+                while let Some(s) = e.settled() {
+                    last = Some(black_box(s));
+                }
+            }
+            e.finish();
+            while let Some(s) = e.settled() {
+                last = Some(s);
+            }
+            black_box(last)
         })
     });
     group.bench_function("odometry", |b| {

@@ -179,6 +179,46 @@ mod tests {
     use odocab_model::WheelId;
 
     #[test]
+    fn the_prior_variances_are_the_squared_sigmas_in_x_y_theta_order() {
+        let start = StartPrior {
+            heading_sigma_rad: 0.03,
+            position_sigma_m: 0.2,
+        };
+        let [x, y, theta] = start.variances();
+        assert!(
+            (x - 0.04).abs() < 1e-15 && (y - 0.04).abs() < 1e-15,
+            "{x} {y}"
+        );
+        assert!((theta - 0.0009).abs() < 1e-15, "{theta}");
+    }
+
+    #[test]
+    fn a_surveyed_start_is_one_millimetre_and_a_hundredth_of_a_degree() {
+        let surveyed = StartPrior::SURVEYED;
+        assert_eq!(surveyed.position_sigma_m, 0.001);
+        let hundredth = 0.01_f64.to_radians();
+        assert!((surveyed.heading_sigma_rad - hundredth).abs() < 1e-9 * hundredth);
+    }
+
+    #[test]
+    fn a_calibration_without_a_gyro_scale_sigma_assumes_one_percent() {
+        // The serde default of `gyro_scale_sigma` (a calibration file written before the
+        // field existed): 1 % as DEFAULT_GYRO_SCALE_SIGMA's documentation says.
+        assert_eq!(default_gyro_scale_sigma(), 0.01);
+    }
+
+    #[test]
+    fn a_steering_reading_is_scaled_by_the_gain_then_offset() {
+        let steer = SteerCalibration {
+            gain: 2.0,
+            offset_rad: 0.1,
+        };
+        assert!((steer.angle(0.3) - 0.7).abs() < 1e-15);
+        assert!((steer.angle(-0.3) + 0.5).abs() < 1e-15);
+        assert_eq!(SteerCalibration::IDENTITY.angle(0.25), 0.25);
+    }
+
+    #[test]
     fn replacing_radii_keeps_everything_else() {
         let cycab = Vehicle::cycab();
         let mut radii = cycab.per_wheel(|w| w.radius_m);

@@ -550,6 +550,91 @@ mod tests {
     }
 
     #[test]
+    fn a_non_finite_noise_or_innovation_is_a_model_failure_even_with_a_finite_jacobian() {
+        let mut ekf = scalar(1.0, 1.0);
+        let before = *ekf.state();
+        let nan_noise = LinearMeasurement::new(Matrix1::new(1.0), Matrix1::new(f64::NAN));
+        assert_eq!(
+            ekf.update(&nan_noise, &Vector1::new(2.0)),
+            UpdateOutcome::Failed(Failure::NonFiniteModel)
+        );
+        // z and h(x) are both finite, but z − h(x) = 1e308 + 1e308 overflows.
+        let mut far = scalar(-1e308, 1.0);
+        assert_eq!(
+            far.update(&direct(1.0), &Vector1::new(1e308)),
+            UpdateOutcome::Failed(Failure::NonFiniteModel)
+        );
+        assert_eq!(*ekf.state(), before);
+        assert_eq!(far.state().x()[0], -1e308);
+    }
+
+    #[test]
+    fn an_update_that_overflows_the_state_is_refused_and_changes_nothing() {
+        // The second state is fully correlated with the observed first one:
+        // P = [[1, 1e150], [1e150, 1e300]], R = 1, so S = 2 and K = (1/2, 5e149). z = 1e150
+        // gives a finite NIS (5e299) and a finite P⁺, but x₂ + K₂ y = MAX + 5e299 = ∞.
+        let p = Matrix2::new(1.0, 1e150, 1e150, 1e300);
+        let mut ekf = Ekf::new(Gaussian::new(Vector2::new(0.0, f64::MAX), p).expect("valid"));
+        let before = *ekf.state();
+        let m = LinearMeasurement::new(Matrix1x2::new(1.0, 0.0), Matrix1::new(1.0));
+        assert_eq!(
+            ekf.update(&m, &Vector1::new(1e150)),
+            UpdateOutcome::Failed(Failure::NonFinitePosterior)
+        );
+        assert_eq!(*ekf.state(), before);
+        assert_eq!(ekf.counts().failed, 1);
+    }
+
+    #[test]
+    fn the_total_counts_every_outcome_once() {
+        // 1 accepted, 2 gated, 3 non-finite, 4 failed: distinct counts, so a total that
+        // dropped, doubled or subtracted one of them would differ from 10.
+        let gate = Gate::threshold(1.0).expect("valid");
+        let mut ekf = scalar(0.0, 1.0);
+        let _ = ekf.update(&direct(1.0), &Vector1::new(0.5));
+        for _ in 0..2 {
+            let _ = ekf.update(&direct(1.0).with_gate(gate), &Vector1::new(100.0));
+        }
+        for _ in 0..3 {
+            let _ = ekf.update(&direct(1.0), &Vector1::new(f64::NAN));
+        }
+        for _ in 0..4 {
+            let _ = ekf.update(&direct(-1.0), &Vector1::new(0.0));
+        }
+        let counts = ekf.counts();
+        assert_eq!(
+            (
+                counts.accepted,
+                counts.gated,
+                counts.non_finite,
+                counts.failed
+            ),
+            (1, 2, 3, 4)
+        );
+        assert_eq!(counts.total(), 10);
+    }
+
+    #[test]
+    fn set_state_replaces_the_belief_wraps_its_angles_and_keeps_the_counts() {
+        let mut ekf = Ekf::new(Gaussian::new(Vector2::zeros(), Matrix2::identity()).expect("ok"))
+            .with_angle_states(&[1])
+            .expect("index in range");
+        let m = LinearMeasurement::new(Matrix2::identity(), Matrix2::identity());
+        assert!(ekf.update(&m, &Vector2::new(1.0, 1.0)).is_accepted());
+        let p = Matrix2::new(3.0, 0.5, 0.5, 2.0);
+        ekf.set_state(Gaussian::new(Vector2::new(5.0, 4.0), p).expect("valid"));
+        // 4 rad is 4 − 2π in [−π, π); the first state is not an angle.
+        assert_eq!(ekf.state().x()[0], 5.0);
+        assert!(close(
+            ekf.state().x()[1],
+            4.0 - std::f64::consts::TAU,
+            1e-15
+        ));
+        assert_eq!(*ekf.state().p(), p);
+        assert_eq!(ekf.counts().accepted, 1);
+    }
+
+    #[test]
     fn a_non_finite_or_negative_prediction_is_refused_and_changes_nothing() {
         let mut ekf = scalar(1.0, 1.0);
         let before = *ekf.state();

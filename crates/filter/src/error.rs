@@ -39,6 +39,16 @@ pub enum FilterError {
         /// The value given.
         value: f64,
     },
+    /// A setting out of its range (a smoother's lag…).
+    #[error("{what} must be {expected}, got {value}")]
+    InvalidSetting {
+        /// Which setting.
+        what: &'static str,
+        /// The accepted range.
+        expected: &'static str,
+        /// The value given.
+        value: f64,
+    },
     /// A component index beyond the vector's size (e.g. an angle index).
     #[error("component index {index} out of range for a vector of size {size}")]
     IndexOutOfRange {

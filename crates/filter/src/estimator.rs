@@ -48,6 +48,23 @@ pub trait Estimator: Send {
     /// estimator refuses leaves its state unchanged.
     fn update(&mut self, frame: &SensorFrame, command: &DriveCommand) -> Result<(), FilterError>;
 
-    /// The current estimate.
+    /// The current estimate: of the last frame.
     fn estimate(&self) -> Estimate;
+
+    /// Whether its estimates come late: a smoother's estimate of a frame is final only
+    /// once later frames are in, and comes through [`Estimator::settled`]. A filter's
+    /// [`Estimator::estimate`] is final at once.
+    fn is_delayed(&self) -> bool {
+        false
+    }
+
+    /// A delayed estimator's next final estimate of a past frame, oldest first (each
+    /// frame's once); `None` for a filter, or when none is due.
+    fn settled(&mut self) -> Option<Estimate> {
+        None
+    }
+
+    /// No more frames: a delayed estimator settles the frames it still holds, on the
+    /// data there is.
+    fn finish(&mut self) {}
 }

@@ -230,6 +230,38 @@ mod tests {
     }
 
     #[test]
+    fn a_gate_reports_the_threshold_it_was_built_with() {
+        assert_eq!(Gate::threshold(4.0).expect("valid").nis_threshold(), 4.0);
+        assert_eq!(Gate::OFF.nis_threshold(), f64::INFINITY);
+        // dof 2: the quantile is −2 ln(1 − p), 2 ln 10 for p = 0.9.
+        let gate = Gate::probability(2, 0.9).expect("valid");
+        assert!((gate.nis_threshold() - 2.0 * 10f64.ln()).abs() < 1e-9);
+    }
+
+    #[test]
+    fn the_cdf_is_zero_at_and_below_zero() {
+        // A chi-square variable is never negative.
+        for dof in [1, 2, 5] {
+            assert_eq!(chi_square_cdf(dof, -1.0), 0.0, "dof {dof}");
+            assert_eq!(chi_square_cdf(dof, 0.0), 0.0, "dof {dof}");
+        }
+    }
+
+    #[test]
+    fn the_cdf_keeps_its_relative_precision_deep_in_the_lower_tail() {
+        // dof 2: CDF = 1 − e^(−x/2) = −expm1(−x/2), accurate to the last digits even
+        // where it is 1e-11 (a value formed as 1 − Q there would keep only 5 digits).
+        for x in [1e-10f64, 1e-6, 1e-3, 0.5, 1.9, 2.1, 10.0, 50.0] {
+            let exact = -(-x / 2.0).exp_m1();
+            let cdf = chi_square_cdf(2, x);
+            assert!(
+                (cdf - exact).abs() <= 1e-13 * exact,
+                "x {x}: {cdf} vs {exact}"
+            );
+        }
+    }
+
+    #[test]
     fn gate_admits_at_and_below_its_threshold_only() {
         let gate = Gate::probability(1, 0.99).expect("valid");
         assert!(gate.admits(1.0));

@@ -210,3 +210,67 @@ pub(crate) fn quantization_variances(vehicle: &Vehicle) -> (f64, f64) {
     let var_theta = if sbb > 0.0 { var_d / sbb } else { 0.0 };
     (var_d / saa, var_theta)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use odocab_model::geometry::{EncoderSpec, VehicleParams};
+    use odocab_model::{Traction, VehicleKind};
+
+    #[test]
+    fn a_frame_at_the_last_ones_time_is_no_time_later_and_an_earlier_one_is_refused() {
+        let t = Time::from_nanos(5_000_000);
+        assert_eq!(elapsed(None, t), Ok(0.0));
+        assert_eq!(elapsed(Some(t), t), Ok(0.0));
+        assert_eq!(elapsed(Some(t), Time::from_nanos(8_000_000)), Ok(0.003));
+        assert!(matches!(
+            elapsed(Some(t), Time::from_nanos(4_000_000)),
+            Err(FilterError::TimeBackwards { .. })
+        ));
+    }
+
+    #[test]
+    fn quantization_noise_is_two_floored_counts_per_wheel_mapped_through_the_fit() {
+        // A car with 0.3 m wheels, a 1.5 m track and 4096-count encoders on the two rear
+        // wheels: a count is 2π·0.3/4096 m of travel, a wheel's travel (the difference of
+        // two floored counts) has variance 2·count²/12; Δs is the mean of the two wheels'
+        // travels (variance halved) and Δθ their difference over the track (variance
+        // doubled over 1.5²).
+        let car = Vehicle::new(VehicleParams {
+            name: "test-car".into(),
+            kind: VehicleKind::FrontSteering,
+            traction: Traction::Rear,
+            wheelbase_m: 2.6,
+            front_track_m: 1.5,
+            rear_track_m: 1.5,
+            wheel_radius_m: [
+                WheelId::FrontLeft,
+                WheelId::FrontRight,
+                WheelId::RearLeft,
+                WheelId::RearRight,
+            ]
+            .into_iter()
+            .map(|w| (w, 0.3))
+            .collect(),
+            rear_steer_ratio: 0.0,
+            max_steer_rad: 35f64.to_radians(),
+            top_speed_m_s: 30.0,
+            ackermann_fraction: 1.0,
+            encoder: EncoderSpec {
+                counts_per_rev: 4096,
+                counter_bits: 16,
+            },
+            encoder_wheels: vec![WheelId::RearLeft, WheelId::RearRight],
+        })
+        .expect("a valid car");
+        let count = std::f64::consts::TAU * 0.3 / 4096.0;
+        let wheel = 2.0 * count * count / 12.0;
+        let (var_s, var_theta) = quantization_variances(&car);
+        assert!((var_s - wheel / 2.0).abs() < 1e-12 * var_s, "{var_s}");
+        let expected_theta = 2.0 * wheel / (1.5 * 1.5);
+        assert!(
+            (var_theta - expected_theta).abs() < 1e-12 * expected_theta,
+            "{var_theta} vs {expected_theta}"
+        );
+    }
+}

@@ -14,6 +14,8 @@
 //! - [`gyro_ekf`]: `ekf`, the project's best online estimator: heading propagated with
 //!   the gyro, bias, odometry scale and yaw bias in the state, standstill detection,
 //!   gyro saturation and dropout handled, gated odometry, optional compass.
+//! - [`ekf_smoother`]: `ekf-smoother`, `ekf` smoothed backward over a fixed lag
+//!   ([`smoother`], Rauch–Tung–Striebel in blocks), for campaigns and replayed logs.
 //! - [`calibration`]: what an estimator is told (geometry, gyro characteristic, priors).
 //!
 //! The EKF core the filters are built on (equations in `docs/estimation.md`):
@@ -28,6 +30,7 @@
 
 pub mod calibration;
 pub mod ekf;
+pub mod ekf_smoother;
 pub mod error;
 pub mod estimator;
 pub mod gate;
@@ -39,6 +42,7 @@ pub mod measurement;
 pub mod model_ekf;
 pub mod odometry;
 pub mod seed_ekf;
+pub mod smoother;
 
 /// The rate at which the estimators sample the gyro, Hz (the seed's 1/500 s): turns an
 /// angle random walk N (rad/√s) into one sample's σ = N·√f.
@@ -48,13 +52,15 @@ pub use calibration::{
     with_wheel_radii, Calibration, GyroNoise, OdometryNoise, StartPrior, SteerCalibration,
 };
 pub use ekf::{joseph, Ekf, Failure, UpdateCounts, UpdateOutcome};
+pub use ekf_smoother::EkfSmoother;
 pub use error::FilterError;
 pub use estimator::{Estimate, Estimator};
 pub use gate::{chi_square_cdf, chi_square_quantile, Gate};
 pub use gaussian::Gaussian;
-pub use gyro_ekf::{EkfDiagnostics, EkfSettings, GyroEkf};
+pub use gyro_ekf::{EkfDiagnostics, EkfSettings, GyroEkf, Prediction};
 pub use linearized::Linearized;
 pub use measurement::{wrapped_difference, LinearMeasurement, Measurement};
 pub use model_ekf::{ModelEkf, ModelNoise};
 pub use odometry::{OdometryEstimator, WheelDeadReckoning};
 pub use seed_ekf::{SeedEkf, SeedNoise};
+pub use smoother::{FixedLag, Stage};

@@ -139,6 +139,32 @@ mod tests {
         assert!((y[1] - 2.0_f64.to_radians()).abs() < 1e-12);
     }
 
+    /// A model that keeps the trait's defaults: z = x², no angle, no gate.
+    struct Square;
+
+    impl Measurement<1, 1> for Square {
+        fn h(&self, x: &SVector<f64, 1>) -> SVector<f64, 1> {
+            x.map(|v| v * v)
+        }
+
+        fn jacobian(&self, x: &SVector<f64, 1>) -> SMatrix<f64, 1, 1> {
+            SMatrix::<f64, 1, 1>::new(2.0 * x[0])
+        }
+
+        fn noise(&self) -> SMatrix<f64, 1, 1> {
+            SMatrix::<f64, 1, 1>::new(1.0)
+        }
+    }
+
+    #[test]
+    fn by_default_the_innovation_is_the_plain_difference_and_there_is_no_gate() {
+        let y = Square.innovation(&SVector::<f64, 1>::new(7.0), &SVector::<f64, 1>::new(3.0));
+        assert_eq!(y[0], 4.0, "z − h(x), not wrapped");
+        let y = Square.innovation(&SVector::<f64, 1>::new(4.0), &SVector::<f64, 1>::new(-3.0));
+        assert_eq!(y[0], 7.0, "7 rad stays 7 rad");
+        assert_eq!(Square.gate(), Gate::OFF);
+    }
+
     #[test]
     fn an_angle_index_out_of_range_is_refused() {
         let m = LinearMeasurement::<2, 1>::new(Matrix1x2::new(1.0, 0.0), Default::default());

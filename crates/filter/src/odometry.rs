@@ -142,6 +142,67 @@ mod tests {
     }
 
     #[test]
+    fn each_step_uses_the_mean_of_its_two_steering_readings() {
+        // Cycab steers its rear wheels too, so the seed's increment depends on φ (through
+        // β = −kφ); the steering ramps while the wheels turn at different rates. The
+        // reference is the model's seed odometry fed the mean of each step's two readings.
+        let vehicle = Vehicle::cycab();
+        let mut odo = OdometryEstimator::new(&vehicle, Pose2::default()).expect("valid");
+        let seed = odocab_model::SeedOdometry::new(&vehicle);
+        let q = vehicle.encoder().rad_per_count();
+        let cmd = DriveCommand::default();
+        let mut expected = Pose2::default();
+        let reading = |i: i64| (i as u64 * 40, i as u64 * 37, 0.02 * i as f64);
+        for i in 0..20i64 {
+            let (left, right, steer) = reading(i);
+            let mut f = frame(&vehicle, 2 * i, left, right);
+            f.steer_rad = steer;
+            odo.update(&f, &cmd).expect("a good frame");
+            if i > 0 {
+                let (_, _, last) = reading(i - 1);
+                let inc = seed
+                    .increment(40.0 * q, 37.0 * q, (last + steer) / 2.0)
+                    .expect("valid");
+                expected = integrate(expected, inc, Integration::Midpoint);
+            }
+        }
+        let pose = odo.estimate().pose;
+        assert!(expected.theta.abs() > 1e-3, "a turn: {expected:?}");
+        let err = pose.error_to(expected);
+        assert!(
+            err.x.abs() < 1e-12 && err.y.abs() < 1e-12 && err.theta.abs() < 1e-12,
+            "{pose:?} vs {expected:?}"
+        );
+    }
+
+    #[test]
+    fn a_calibrated_steering_sensor_reads_the_same_angle_as_a_true_one() {
+        // Readings r with φ = 2r + 0.05 through the calibration give the same odometry
+        // as φ itself taken as it is.
+        let vehicle = Vehicle::cycab();
+        let mut cal = Calibration::nominal(&vehicle);
+        cal.steer = crate::SteerCalibration {
+            gain: 2.0,
+            offset_rad: 0.05,
+        };
+        let mut plain = OdometryEstimator::new(&vehicle, Pose2::default()).expect("valid");
+        let mut calibrated = OdometryEstimator::calibrated(&cal, Pose2::default()).expect("ok");
+        let cmd = DriveCommand::default();
+        for i in 0..20i64 {
+            let mut f = frame(&vehicle, 2 * i, i as u64 * 40, i as u64 * 37);
+            f.steer_rad = 0.25;
+            plain.update(&f, &cmd).expect("a good frame");
+            f.steer_rad = (0.25 - 0.05) / 2.0;
+            calibrated.update(&f, &cmd).expect("a good frame");
+        }
+        let err = calibrated.estimate().pose.error_to(plain.estimate().pose);
+        assert!(
+            err.x.hypot(err.y) < 1e-12 && err.theta.abs() < 1e-12,
+            "{err:?}"
+        );
+    }
+
+    #[test]
     fn time_going_backwards_is_refused_and_changes_nothing() {
         let vehicle = Vehicle::cycab();
         let mut odo = OdometryEstimator::new(&vehicle, Pose2::default()).expect("valid");

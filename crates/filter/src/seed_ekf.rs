@@ -158,3 +158,33 @@ impl Estimator for SeedEkf {
         Estimate::from_belief(self.time, self.filter.state())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::calibration::{GyroNoise, OdometryNoise};
+    use odocab_model::Vehicle;
+
+    #[test]
+    fn measured_odometry_and_gyro_noise_replace_the_seeds_constants() {
+        let mut cal = Calibration::nominal(&Vehicle::cycab());
+        assert_eq!(SeedNoise::calibrated(&cal), SeedNoise::default());
+        cal.odometry_noise = Some(OdometryNoise {
+            k_ss: 1e-3,
+            k_theta_s: 2e-4,
+            k_theta_theta: 3e-3,
+        });
+        cal.gyro_noise = Some(GyroNoise {
+            white_rad_per_sqrt_s: 0.01,
+            bias_walk_rad_s_per_sqrt_s: None,
+        });
+        let noise = SeedNoise::calibrated(&cal);
+        assert_eq!(
+            (noise.k_ss, noise.k_thetas, noise.k_thetatheta),
+            (1e-3, 2e-4, 3e-3)
+        );
+        // One 500 Hz sample of an angle random walk N has σ = N·√500.
+        assert!((noise.gyro_sigma_rad_s - 0.223_606_797_749_979).abs() < 1e-15);
+        assert_eq!(noise.q_rate, SeedNoise::default().q_rate);
+    }
+}

@@ -242,3 +242,44 @@ impl WheelOdometry {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// sinc and its derivative from their Taylor series, every term down to f64
+    /// precision: sin u / u = Σ (−1)ⁿ u²ⁿ / (2n+1)!.
+    fn sinc_by_taylor(u: f64) -> (f64, f64) {
+        let (mut f, mut df, mut factorial) = (1.0, 0.0, 1.0);
+        for n in 1..10_i32 {
+            factorial *= f64::from(2 * n) * f64::from(2 * n + 1);
+            let sign = if n % 2 == 0 { 1.0 } else { -1.0 };
+            f += sign * u.powi(2 * n) / factorial;
+            df += sign * f64::from(2 * n) * u.powi(2 * n - 1) / factorial;
+        }
+        (f, df)
+    }
+
+    /// Below |u| = 1e-4 the series replaces sin u / u: it must agree with the closed
+    /// form and with the full Taylor series to f64 precision, values and derivatives,
+    /// up to the threshold and in both signs. (The closed-form derivative cancels
+    /// catastrophically there, so the full series is the reference for it.)
+    #[test]
+    fn the_series_branch_of_sinc_is_exact_to_f64_precision() {
+        let below = 1e-4_f64.next_down();
+        for u in [below, -below, 9.9e-5, 5e-5, -3e-5, 1e-6] {
+            let (f, df) = sinc_and_derivative(u);
+            let (tf, tdf) = sinc_by_taylor(u);
+            assert!((f - u.sin() / u).abs() < 1e-15, "sinc({u:e}) = {f}");
+            assert!((f - tf).abs() < 1e-15, "sinc({u:e}) = {f} vs {tf}");
+            assert!(
+                (df - tdf).abs() < 1e-15 * tdf.abs(),
+                "sinc'({u:e}) = {df:e} vs {tdf:e}"
+            );
+        }
+        // Across the threshold the value is continuous to f64 precision.
+        let (inside, outside) = (sinc_and_derivative(below).0, sinc_and_derivative(1e-4).0);
+        assert!((inside - outside).abs() < 1e-15);
+        assert_eq!(sinc_and_derivative(0.0), (1.0, 0.0));
+    }
+}

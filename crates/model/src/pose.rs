@@ -118,6 +118,42 @@ mod tests {
         assert!(wrap_angle(-1e-300) < PI);
     }
 
+    /// Just below −π, `angle + π` is a tiny negative number and `rem_euclid` rounds it
+    /// up to 2π itself: the result must still land in [−π, π) on the same angle.
+    #[test]
+    fn an_angle_just_below_minus_pi_wraps_into_the_interval() {
+        for angle in [
+            (-PI).next_down(),
+            (-PI).next_down().next_down(),
+            (-3.0 * PI).next_down(),
+        ] {
+            let w = wrap_angle(angle);
+            assert!((-PI..PI).contains(&w), "{angle} wrapped to {w}");
+            let turns = (w - angle) / TAU;
+            assert!(
+                (turns - turns.round()).abs() < 1e-15,
+                "{angle} wrapped to {w}"
+            );
+        }
+    }
+
+    /// (ẋ, ẏ) is the body velocity turned by θ: same speed, direction θ + atan2(vy, vx).
+    #[test]
+    fn world_velocity_is_the_body_velocity_turned_by_the_heading() {
+        let twist = Twist2 {
+            vx: 2.0,
+            vy: -0.5,
+            omega: 0.3,
+        };
+        let speed = twist.vx.hypot(twist.vy);
+        for theta in [0.0, 0.7, -2.0, PI / 2.0, 3.0] {
+            let direction = theta + twist.vy.atan2(twist.vx);
+            let (x, y) = twist.world_velocity(theta);
+            assert!((x - speed * direction.cos()).abs() < 1e-14, "{theta}: {x}");
+            assert!((y - speed * direction.sin()).abs() < 1e-14, "{theta}: {y}");
+        }
+    }
+
     #[test]
     fn rigid_alignment_undoes_a_rigid_motion() {
         let motion = Pose2::new(3.0, -1.5, 0.7);
@@ -128,6 +164,24 @@ mod tests {
             assert!((a - b).abs() < 1e-12, "{found:?}");
         }
         assert!(rigid_alignment(std::iter::empty()).is_none());
+    }
+
+    /// A track in UTM coordinates sits millions of metres from the origin: the rotation
+    /// must come from the points' spread about their centroids, not be lost in the
+    /// offset (a known rotation recovered to 1e-10 rad).
+    #[test]
+    fn rigid_alignment_far_from_the_origin_keeps_its_precision() {
+        let motion = Pose2::new(-12.5, 40.0, 0.02);
+        let origin = [452_000.0, 5_411_000.0];
+        let from: Vec<[f64; 2]> = (0..50)
+            .map(|i| {
+                let s = f64::from(i);
+                [origin[0] + 3.0 * s, origin[1] + 40.0 * (0.1 * s).sin()]
+            })
+            .collect();
+        let pairs = from.iter().map(|p| (*p, motion.apply(*p)));
+        let found = rigid_alignment(pairs).expect("points");
+        assert!((found.theta - motion.theta).abs() < 1e-10, "{found:?}");
     }
 
     #[test]

@@ -222,4 +222,57 @@ mod tests {
         assert!(run.samples[1].compass_rad.is_nan());
         assert_eq!(run.signals.wheels().count(), 4);
     }
+
+    /// A simulated run has what the simulator's frames carry: φ in rad, the gyro in
+    /// volts and a compass; each wheel's value is read back by its id.
+    #[test]
+    fn a_simulated_run_declares_its_signals_and_reads_each_wheel() {
+        let cycab = Vehicle::cycab();
+        let frame = SensorFrame {
+            time: Time::from_nanos(0),
+            encoders: cycab.per_wheel(|w| w.has_encoder.then_some(0)),
+            steer_rad: 0.01,
+            gyro_v: 2.5,
+            compass_rad: Some(0.3),
+            battery_v: 48.0,
+        };
+        let run = RecordedRun::from_frames("sim", &cycab, &[frame], Vec::new()).expect("valid");
+        assert_eq!(run.signals.steer, Some(SteerSignal::Rad));
+        assert_eq!(run.signals.gyro, Some(GyroSignal::Volts));
+        assert!(run.signals.compass);
+        let mut sample = RunSample::empty(0.0);
+        for (i, value) in sample.wheels.iter_mut().enumerate() {
+            *value = 10.0 + i as f64;
+        }
+        for (i, id) in RUN_WHEELS.into_iter().enumerate() {
+            assert_eq!(sample.wheel(id), 10.0 + i as f64, "{id:?}");
+        }
+    }
+
+    /// The truth gives the heading only when it has samples and every one has a
+    /// heading.
+    #[test]
+    fn the_truth_has_a_heading_only_when_every_sample_gives_one() {
+        let cycab = Vehicle::cycab();
+        let truth = |headings: &[f64]| -> Vec<TruthSample> {
+            headings
+                .iter()
+                .enumerate()
+                .map(|(i, &theta_rad)| TruthSample {
+                    time_s: i as f64,
+                    x_m: 0.0,
+                    y_m: 0.0,
+                    theta_rad,
+                })
+                .collect()
+        };
+        for (headings, expected) in [
+            (&[][..], false),
+            (&[0.1, 0.2][..], true),
+            (&[0.1, f64::NAN][..], false),
+        ] {
+            let run = RecordedRun::from_frames("sim", &cycab, &[], truth(headings)).expect("valid");
+            assert_eq!(run.truth_has_heading, expected, "{headings:?}");
+        }
+    }
 }

@@ -161,6 +161,40 @@ impl GyroCalibration {
 mod tests {
     use super::*;
 
+    /// A value inside ±limit passes unchanged, one beyond it stops at the limit on its
+    /// own side, and a non-finite one (a lost joystick reading) means 0.
+    #[test]
+    fn clamp_or_zero_clamps_to_either_side_and_zeroes_non_finite_values() {
+        let limit = 0.4;
+        for (value, expected) in [
+            (0.25, 0.25),
+            (-0.3, -0.3),
+            (0.4, 0.4),
+            (3.0, limit),
+            (-3.0, -limit),
+            (f64::INFINITY, 0.0),
+            (f64::NEG_INFINITY, 0.0),
+            (f64::NAN, 0.0),
+        ] {
+            assert_eq!(clamp_or_zero(value, limit), expected, "{value}");
+        }
+    }
+
+    /// The seed's characteristic: 2.5 V at rest, −22.4 mV per °/s, linear to ±80 °/s.
+    #[test]
+    fn the_seed_characteristic_reads_22_4_mv_per_degree_per_second() {
+        let gyro = GyroCalibration::seed();
+        for degrees_per_s in [-79.0, -10.0, 0.0, 1.0, 45.0, 79.0] {
+            let volts = 2.5 - 0.0224 * degrees_per_s;
+            let rate = gyro.rate_rad_s(volts).to_degrees();
+            assert!((rate - degrees_per_s).abs() < 1e-9, "{volts} V: {rate} °/s");
+            assert!(gyro.in_linear_range(volts), "{degrees_per_s} °/s");
+        }
+        for degrees_per_s in [-81.0, 81.0, 200.0] {
+            assert!(!gyro.in_linear_range(2.5 - 0.0224 * degrees_per_s));
+        }
+    }
+
     #[test]
     fn the_shape_inverts_a_shaped_characteristic() {
         // V = V0 + s±·(x + k·x³), the seed's scale, halves 0.4 % apart, a cubic of

@@ -98,6 +98,24 @@ impl Add for Duration {
 mod tests {
     use super::*;
 
+    /// 1 µs = 10³ ns, 1 ms = 10⁶ ns, 1 s = 10⁹ ns; the difference of two instants is
+    /// the later less the earlier, and spans add.
+    #[test]
+    fn units_and_arithmetic_of_time() {
+        assert_eq!(Duration::from_micros(250).as_nanos(), 250_000);
+        assert_eq!(Duration::from_millis(-3).as_nanos(), -3_000_000);
+        assert_eq!(Time::from_nanos(1_500_000_000).as_secs_f64(), 1.5);
+        let (early, late) = (
+            Time::from_nanos(2_000_000_000),
+            Time::from_nanos(5_250_000_000),
+        );
+        assert_eq!(late - early, Duration::from_millis(3250));
+        assert_eq!(early - late, Duration::from_millis(-3250));
+        let sum = Duration::from_millis(2) + Duration::from_micros(700);
+        assert_eq!(sum, Duration::from_micros(2700));
+        assert_eq!(early + sum, Time::from_nanos(2_002_700_000));
+    }
+
     #[test]
     fn arithmetic_is_exact_over_an_hour_of_500_hz_ticks() {
         let dt = Duration::from_hz(500.0);

@@ -1,7 +1,7 @@
 //! The shipped configurations load, and every impossible value names its key.
 
 use odocab_model::config::BUILTIN;
-use odocab_model::{ModelError, Vehicle, VehicleKind, WheelId};
+use odocab_model::{ModelError, Traction, Vehicle, VehicleKind, WheelId};
 
 #[test]
 fn every_shipped_vehicle_loads() {
@@ -155,5 +155,109 @@ fn a_vehicle_rebuilt_from_its_own_parameters_is_the_same_vehicle() {
         let again = odocab_model::Vehicle::new(odocab_model::geometry::VehicleParams::of(&v))
             .expect("valid");
         assert_eq!(again, v, "{name}");
+    }
+}
+
+/// `line L, column C` of the position `at` in `text`, counted by hand: lines and
+/// columns from 1, the column in bytes after the last newline.
+fn position_of(text: &str, at: usize) -> String {
+    let (mut line, mut column) = (1, 1);
+    for ch in text[..at].chars() {
+        if ch == '\n' {
+            (line, column) = (line + 1, 1);
+        } else {
+            column += ch.len_utf8();
+        }
+    }
+    format!("line {line}, column {column}")
+}
+
+/// An error in a multi-line file points at its own line and column, so that a user can
+/// find it: an indented unknown key on the fourth line, one on the first, a mistyped
+/// value after a table header.
+#[test]
+fn a_toml_error_reports_the_line_and_column_it_points_at() {
+    for (text, bad) in [
+        (
+            "name = \"x\"\nkind = \"tricycle\"\nwheelbase_m = 1.0\n    wheel_base_m = 1.0\n",
+            "wheel_base_m",
+        ),
+        // No newline before it.
+        ("  bogus = 1\nname = \"x\"\n", "bogus"),
+        // The span starts at the value, not the key.
+        (
+            "name = \"x\"\n\n[encoder]\ncounts_per_rev = \"many\"\n",
+            "\"many\"",
+        ),
+    ] {
+        let at = text.find(bad).expect("the bad token is in the text");
+        let expected = position_of(text, at);
+        match Vehicle::from_toml(text) {
+            Err(ModelError::Toml(msg)) => assert!(
+                msg.starts_with(&format!("{expected}:")),
+                "expected {expected:?}, got {msg:?}"
+            ),
+            other => panic!("expected a TOML error, got {other:?}"),
+        }
+    }
+}
+
+/// `text` with the line that starts with `line` left out.
+fn without(text: &str, line: &str) -> String {
+    let kept: Vec<&str> = text.lines().filter(|l| !l.starts_with(line)).collect();
+    assert_eq!(kept.len() + 1, text.lines().count(), "no single {line:?}");
+    kept.join("\n")
+}
+
+/// The shipped file `name` with the line that starts with `line` left out.
+fn builtin_without(name: &str, line: &str) -> String {
+    let (_, text) = BUILTIN.iter().find(|(n, _)| *n == name).expect("shipped");
+    without(text, line)
+}
+
+/// The documented defaults (config/cycab.toml): without `traction` a four-wheel-steering
+/// vehicle is driven on every wheel, any other kind on its rear axle.
+#[test]
+fn without_a_traction_key_four_wheel_steering_drives_all_wheels_and_others_the_rear() {
+    for (name, expected) in [
+        ("cycab", Traction::All),
+        ("car", Traction::Rear),
+        ("tricycle", Traction::Rear),
+    ] {
+        let v = Vehicle::from_toml(&builtin_without(name, "traction =")).expect("valid");
+        assert_eq!(v.traction(), expected, "{name}");
+    }
+}
+
+/// Without `encoder.wheels` each motor carries an encoder: the encoders are on exactly
+/// the driven wheels, for every traction.
+#[test]
+fn without_an_encoder_wheels_key_every_driven_wheel_has_an_encoder() {
+    use WheelId::*;
+    let cases: [(&str, &str, &[WheelId]); 5] = [
+        (
+            "cycab",
+            "all",
+            &[FrontLeft, FrontRight, RearLeft, RearRight],
+        ),
+        ("car", "front", &[FrontLeft, FrontRight]),
+        ("car", "rear", &[RearLeft, RearRight]),
+        ("tricycle", "front", &[Front]),
+        ("tricycle", "rear", &[RearLeft, RearRight]),
+    ];
+    for (name, traction, expected) in cases {
+        // The top-level key goes first, before any table header.
+        let text = format!(
+            "traction = \"{traction}\"\n{}",
+            without(&builtin_without(name, "wheels ="), "traction =")
+        );
+        let v = Vehicle::from_toml(&text).expect("valid");
+        let with_encoder: Vec<WheelId> = v
+            .wheels()
+            .iter()
+            .filter(|w| w.has_encoder)
+            .map(|w| w.id)
+            .collect();
+        assert_eq!(with_encoder, expected, "{name} driven by {traction}");
     }
 }

@@ -160,3 +160,71 @@ fn speed_and_steer_limits_are_checked() {
     assert!(v.check_speed(v.top_speed_m_s() + 0.01).is_err());
     assert!(v.check_speed(f64::INFINITY).is_err());
 }
+
+/// The laws' names are their command-line spellings (`separate`, `uniform`): each name
+/// reads back as its law, and anything else is refused.
+#[test]
+fn each_wheel_law_reads_back_from_its_name() {
+    for (spelling, law) in [
+        ("separate", WheelLaw::Separate),
+        ("uniform", WheelLaw::Uniform),
+    ] {
+        assert_eq!(law.name(), spelling);
+        assert_eq!(WheelLaw::from_name(law.name()), Some(law));
+        assert_eq!(spelling.parse::<WheelLaw>(), Ok(law));
+    }
+    assert_eq!(WheelLaw::from_name("both"), None);
+    assert!("Separate".parse::<WheelLaw>().is_err());
+}
+
+/// Beyond the steering limit (the wheel law does not check it) the centre of rotation
+/// can fall inside the track, and the inner wheels' contact points then move backwards
+/// while F moves forwards. Each wheel's command still reproduces its contact point's
+/// velocity, with the angle folded into (−π/2, π/2] and the speed negative: the wheel
+/// rolls backwards rather than swinging round by 180°.
+#[test]
+fn beyond_the_limit_inner_wheels_roll_backwards_at_a_folded_angle() {
+    use std::f64::consts::FRAC_PI_2;
+    use WheelId::*;
+    let cycab = Vehicle::cycab();
+    let tricycle = Vehicle::builtin("tricycle").expect("shipped");
+    let sixty = 60f64.to_radians();
+    // The Cycab at 60°: the centre 0.35 m from the centre line, inside its half-track,
+    // both inner wheels backwards. The tricycle at 90° pivots about R: its inner rear
+    // wheel backwards, its front wheel at +90°, forwards turning left, backwards
+    // turning right.
+    let cases: [(&Vehicle, f64, &[WheelId]); 4] = [
+        (&cycab, sixty, &[FrontLeft, RearLeft]),
+        (&cycab, -sixty, &[FrontRight, RearRight]),
+        (&tricycle, FRAC_PI_2, &[RearLeft]),
+        (&tricycle, -FRAC_PI_2, &[Front, RearRight]),
+    ];
+    for (v, phi, expected) in cases {
+        let m = motion(v, 1.0, phi);
+        let commands = wheel_commands(v, WheelLaw::Separate, 1.0, phi);
+        let mut backwards = Vec::new();
+        for (id, c) in commands.iter() {
+            let w = v.wheel(id).expect("wheel");
+            let (px, py) = m.twist.velocity_at(w.x_m, w.y_m);
+            let speed = c.speed_rad_s * w.radius_m;
+            let (s, co) = c.ideal_steer_rad.sin_cos();
+            assert!(
+                close(speed * co, px, 1e-12) && close(speed * s, py, 1e-12),
+                "{id:?} at φ {phi}: {speed} m/s at {} rad vs ({px}, {py})",
+                c.ideal_steer_rad
+            );
+            assert!(
+                -FRAC_PI_2 < c.ideal_steer_rad && c.ideal_steer_rad <= FRAC_PI_2,
+                "{id:?} at φ {phi}: {}",
+                c.ideal_steer_rad
+            );
+            if speed < 0.0 {
+                backwards.push(id);
+            }
+        }
+        assert_eq!(backwards, expected, "{} at φ {phi}", v.name());
+        if let Some(front) = commands.get(Front) {
+            assert!(close(front.ideal_steer_rad, FRAC_PI_2, 1e-15), "{front:?}");
+        }
+    }
+}

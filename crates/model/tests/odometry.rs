@@ -4,6 +4,7 @@
 mod common;
 use common::{close, four_ws};
 use odocab_model::odometry::{integrate, jacobians};
+use odocab_model::wheel_law::linkage_steer_angles;
 use odocab_model::{
     motion, wheel_commands, Increment, Integration, PerWheel, Pose2, SeedOdometry, SteerGeometry,
     Vehicle, WheelId, WheelLaw, WheelOdometry,
@@ -244,4 +245,87 @@ fn the_seed_odometry_moves_r_along_its_true_travel_angle() {
         .expect("finite");
     let end = integrate(Pose2::default(), step, Integration::ExactArc);
     assert!(end.y < 0.0 && end.x > 0.0, "{end:?}");
+}
+
+/// Two wheels on the same side going straight travel the same line: their measurements
+/// say nothing about turning, so Δθ comes from the steering angle (0 here), Δs is the
+/// mean of their travels and the residual the RMS of their disagreement.
+#[test]
+fn two_wheels_on_one_side_going_straight_take_the_yaw_from_the_steering() {
+    let v = Vehicle::cycab();
+    let odo = WheelOdometry::new(&v);
+    let (front, rear) = (0.0102, 0.0098); // travels, m: one wheel slips a little
+    let mut rotations: PerWheel<Option<f64>> = v.per_wheel(|_| None);
+    for (id, travel) in [(WheelId::FrontLeft, front), (WheelId::RearLeft, rear)] {
+        let radius = v.wheel(id).expect("wheel").radius_m;
+        rotations.set(id, Some(travel / radius));
+    }
+    let step = odo.increment(&rotations, 0.0).expect("two wheels");
+    assert!(!step.yaw_from_wheels);
+    assert_eq!(step.wheels_used, 2);
+    assert_eq!(step.increment.dtheta, 0.0);
+    assert!(
+        close(step.increment.ds, (front + rear) / 2.0, 1e-14),
+        "{step:?}"
+    );
+    // Each wheel is off the mean by half the difference.
+    assert!(
+        close(step.residual_m, (front - rear) / 2.0, 1e-12),
+        "{step:?}"
+    );
+}
+
+/// det/(Σa² + Σb²)² of the least-squares normal equations of the wheels `ids`, whose
+/// rows are d_i = Δs·cos(δ_i − β) + Δθ·(x_i sin δ_i − y_i cos δ_i).
+fn relative_determinant(v: &Vehicle, phi: f64, ids: &[WheelId]) -> f64 {
+    let beta = v.axle_angles(phi).1;
+    let angles = linkage_steer_angles(v, phi);
+    let (mut saa, mut sab, mut sbb) = (0.0, 0.0, 0.0);
+    for w in v.wheels().iter().filter(|w| ids.contains(&w.id)) {
+        let delta = angles.get(w.id).expect("wheel");
+        let (a, b) = (
+            (delta - beta).cos(),
+            w.x_m * delta.sin() - w.y_m * delta.cos(),
+        );
+        (saa, sab, sbb) = (saa + a * a, sab + a * b, sbb + b * b);
+    }
+    (saa * sbb - sab * sab) / (saa + sbb).powi(2)
+}
+
+/// Two wheels on the same side at a tiny steering angle nearly travel the same line:
+/// below the relative determinant 1e-9 they cannot separate turning from rolling and
+/// the yaw comes from the steering; at ten times the angle (a hundred times the
+/// determinant) it comes from the wheels. Both give the model's motion. A wide vehicle
+/// (6 m, a straddle carrier: Σb² ≫ Σa²) and a narrow one (0.1 m: Σb² ≪ Σa²) test the
+/// determinant's scale from both sides.
+#[test]
+fn nearly_parallel_wheels_take_the_yaw_from_the_steering_angle() {
+    let left = [WheelId::FrontLeft, WheelId::RearLeft];
+    let dt = 0.01;
+    for (vehicle, phi, conditioning) in [
+        (four_ws(4.0, 6.0, 0.5, 0.0, 10.0), 8.5e-5, 1.5e-10..5e-10),
+        (four_ws(1.0, 0.1, 0.1, 0.0, 30.0), 2e-5, 0.5e-10..2e-10),
+    ] {
+        let r = relative_determinant(&vehicle, phi, &left);
+        assert!(conditioning.contains(&r), "relative determinant {r:e}");
+        let odo = WheelOdometry::new(&vehicle);
+        for (phi, from_wheels) in [(phi, false), (10.0 * phi, true)] {
+            let commands = wheel_commands(&vehicle, WheelLaw::Separate, 1.0, phi);
+            let mut rotations: PerWheel<Option<f64>> = vehicle.per_wheel(|_| None);
+            for id in left {
+                rotations.set(id, Some(commands.get(id).expect("wheel").speed_rad_s * dt));
+            }
+            let step = odo.increment(&rotations, phi).expect("two wheels");
+            assert_eq!(step.yaw_from_wheels, from_wheels, "φ {phi:e}: {step:?}");
+            let m = motion(&vehicle, 1.0, phi);
+            assert!(
+                close(step.increment.ds, m.rear_speed * dt, 1e-9),
+                "{step:?}"
+            );
+            assert!(
+                close(step.increment.dtheta, m.twist.omega * dt, 1e-9),
+                "{step:?}"
+            );
+        }
+    }
 }

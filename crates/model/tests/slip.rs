@@ -38,20 +38,34 @@ fn bicycle(v: &Vehicle, vx: f64, omega: f64, m: f64) -> f64 {
 
 /// Σ of the tyres' lateral forces (body y) minus m·v_x·ω when R travels at β + slide.
 fn force_residual(v: &Vehicle, phi: f64, vx: f64, omega: f64, m: f64, slide: f64) -> f64 {
+    rolling_force_residual(v, phi, vx, omega, m, slide, 0.0).0
+}
+
+/// [`force_residual`] over the wheels rolling at `min_speed` m/s or more, and the
+/// slowest wheel's speed along its own axis.
+fn rolling_force_residual(
+    v: &Vehicle,
+    phi: f64,
+    vx: f64,
+    omega: f64,
+    m: f64,
+    slide: f64,
+    min_speed: f64,
+) -> (f64, f64) {
     let vy = vx * (v.axle_angles(phi).1 + slide).tan();
     let body = Twist2 { vx, vy, omega };
     let steer = linkage_steer_angles(v, phi);
-    let force: f64 = v
-        .wheels()
-        .iter()
-        .map(|w| {
-            let d = steer.get(w.id).expect("steered wheel");
-            let (px, py) = body.velocity_at(w.x_m, w.y_m);
-            let (long, lat) = (px * d.cos() + py * d.sin(), -px * d.sin() + py * d.cos());
-            -STIFF * (lat / long.abs()).atan() * d.cos()
-        })
-        .sum();
-    force - m * vx * omega
+    let (mut force, mut slowest) = (0.0, f64::INFINITY);
+    for w in v.wheels() {
+        let d = steer.get(w.id).expect("steered wheel");
+        let (px, py) = body.velocity_at(w.x_m, w.y_m);
+        let (long, lat) = (px * d.cos() + py * d.sin(), -px * d.sin() + py * d.cos());
+        slowest = slowest.min(long.abs());
+        if long.abs() >= min_speed {
+            force += -STIFF * (lat / long.abs()).atan() * d.cos();
+        }
+    }
+    (force - m * vx * omega, slowest)
 }
 
 #[test]
@@ -137,6 +151,42 @@ fn crawling_or_no_stiffness_gives_no_slide() {
     }
     for c in [0.0, -9000.0, f64::NAN] {
         assert_eq!(steady_slide(&v, phi, 2.0, 0.8, MASS, c), 0.0);
+    }
+}
+
+/// "Below" the crawl speed of 0.05 m/s: at the speed itself the slide is computed, and
+/// it is the limit of the slide from above.
+#[test]
+fn at_the_crawl_speed_itself_the_slide_is_computed() {
+    let v = Vehicle::cycab();
+    let (phi, crawl) = (0.3, 0.05);
+    let at = steady_slide(&v, phi, crawl, crawl * 0.4, MASS, STIFF);
+    let above = crawl * (1.0 + 1e-9);
+    let just_above = steady_slide(&v, phi, above, above * 0.4, MASS, STIFF);
+    assert!(at.abs() > 1e-3, "{at}");
+    assert!((at - just_above).abs() < 1e-9, "{at} vs {just_above}");
+}
+
+/// On the tricycle at full lock the inner rear wheel, near the centre of the turn,
+/// crawls slower than 0.05 m/s: its slip angle would divide by almost nothing, so it
+/// exerts no side force, and the slide balances the forces of the wheels that roll.
+#[test]
+fn a_wheel_crawling_near_the_centre_of_the_turn_exerts_no_side_force() {
+    let v = Vehicle::builtin("tricycle").expect("builtin");
+    let phi = v.max_steer_rad();
+    for vf in [0.15, 0.3, -0.3] {
+        let t = motion(&v, vf, phi).twist;
+        let s = steady_slide(&v, phi, t.vx, t.omega, MASS, STIFF);
+        let (residual, slowest) = rolling_force_residual(&v, phi, t.vx, t.omega, MASS, s, 0.05);
+        assert!(
+            slowest < 0.05,
+            "v_F {vf}: the slowest wheel rolls at {slowest} m/s"
+        );
+        assert!(s.is_finite() && s != 0.0, "v_F {vf}: {s}");
+        assert!(
+            residual.abs() <= 1e-6 * (1.0 + MASS * (t.vx * t.omega).abs()),
+            "v_F {vf}: {residual} N"
+        );
     }
 }
 

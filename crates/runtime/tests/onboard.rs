@@ -39,8 +39,10 @@ fn lockstep_gives_the_batch_runners_estimates_bit_for_bit() {
         .run_observed(&script, 7, |o| {
             batch.push((
                 o.truth.pose,
+                // The onboard ones: a campaign adds the offline smoother.
                 o.estimators
                     .iter()
+                    .filter(|e| !e.is_delayed())
                     .map(|e| e.estimate())
                     .collect::<Vec<_>>(),
             ));

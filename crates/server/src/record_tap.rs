@@ -53,7 +53,8 @@ pub fn row_major(m: &impl std::ops::Index<(usize, usize), Output = f64>) -> [f64
     out
 }
 
-/// Pushes the truth and every estimate at `time`.
+/// Pushes the truth and every estimate at `time`; a delayed estimator's (a smoother's,
+/// whose estimate of `time` comes later) is left out, and the slots number the others.
 pub fn push_estimates(
     sender: &RecordSender,
     time: Time,
@@ -68,7 +69,7 @@ pub fn push_estimates(
             path_length_m,
         }));
     }
-    for (slot, e) in estimators.iter().enumerate() {
+    for (slot, e) in estimators.iter().filter(|e| !e.is_delayed()).enumerate() {
         let est = e.estimate();
         sender.push(Entry::Estimate(EstimateEntry {
             time,

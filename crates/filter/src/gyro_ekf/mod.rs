@@ -150,7 +150,14 @@ pub struct GyroEkf {
     slide: SlideModel,
     diagnostics: EkfDiagnostics,
     name: &'static str,
+    /// Keep each frame's prediction for a smoother ([`GyroEkf::keeping_predictions`]).
+    keep_predictions: bool,
+    prediction: Option<Prediction>,
 }
+
+/// A frame's time update as a smoother needs it: the predicted belief and the pose's
+/// three rows of F (the rest of F is the identity).
+pub type Prediction = (Gaussian<STATES>, SMatrix<f64, 3, STATES>);
 
 impl GyroEkf {
     /// `ekf` with the default settings, starting at `start` (as uncertain as the
@@ -198,6 +205,8 @@ impl GyroEkf {
             filter: Ekf::new(initial),
             diagnostics: EkfDiagnostics::default(),
             name: "ekf",
+            keep_predictions: false,
+            prediction: None,
         })
     }
 
@@ -205,6 +214,18 @@ impl GyroEkf {
     pub fn named(mut self, name: &'static str) -> GyroEkf {
         self.name = name;
         self
+    }
+
+    /// The same filter keeping each frame's prediction for [`GyroEkf::take_prediction`]
+    /// (what a smoother runs on).
+    pub fn keeping_predictions(mut self) -> GyroEkf {
+        self.keep_predictions = true;
+        self
+    }
+
+    /// The time update of the last frame, if it had one and predictions are kept.
+    pub fn take_prediction(&mut self) -> Option<Prediction> {
+        self.prediction.take()
     }
 
     /// The full belief (see the state indices).
@@ -246,6 +267,7 @@ impl Estimator for GyroEkf {
         let dt = elapsed(self.time, frame.time)?;
         let (reader, step) = self.reader.read(&self.vehicle, &self.odometry, frame)?;
         let rate = self.gyro_rate(frame.gyro_v);
+        self.prediction = None;
         if dt > 0.0 {
             self.step(&step, rate, frame, dt)?;
         }
@@ -257,5 +279,37 @@ impl Estimator for GyroEkf {
 
     fn estimate(&self) -> Estimate {
         Estimate::from_belief(self.time, self.filter.state())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_standstill_noise_is_the_pooled_variance_about_each_stops_own_mean() {
+        // Stop 1: 1, 2, 3 (mean 2, squared deviations 2, 2 dof); a one-sample
+        // stop (no dof); stop 3: 10, 14 (mean 12, squared deviations 8, 1 dof). Pooled:
+        // 10 over 3 dof.
+        let mut noise = StillNoise::default();
+        for rate in [1.0, 2.0, 3.0] {
+            noise.add(rate);
+        }
+        // The current stop counts before it closes: 2 over 2 dof.
+        assert_eq!(noise.sigma(2.0), Some(1.0));
+        noise.moved();
+        noise.moved(); // a moving frame after another: nothing to close
+        noise.add(100.0);
+        noise.moved();
+        noise.add(10.0);
+        assert_eq!(noise.sigma(2.0), Some(1.0), "a lone sample adds no dof");
+        noise.add(14.0);
+        let pooled = (10.0f64 / 3.0).sqrt();
+        let sigma = noise.sigma(3.0).expect("3 dof are in");
+        assert!((sigma - pooled).abs() < 1e-15, "{sigma} vs {pooled}");
+        assert_eq!(noise.sigma(4.0), None, "not yet 4 dof");
+        noise.moved();
+        let sigma = noise.sigma(3.0).expect("closed stops still count");
+        assert!((sigma - pooled).abs() < 1e-15, "{sigma} vs {pooled}");
     }
 }

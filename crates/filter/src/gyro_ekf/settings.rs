@@ -44,7 +44,10 @@ pub struct EkfSettings {
     pub slip_rel: f64,
     /// Odometry yaw noise from differential slip, rad²/m.
     pub q_yaw_per_m: f64,
-    /// Odometry yaw noise from tyre scrub in turns, relative to the turn.
+    /// Odometry yaw noise from tyre scrub in turns, relative to the turn, per yaw window
+    /// (4 %: at 2 % the corners' scrub, the same sign corner after corner, taught the
+    /// gyro and wheel scales an error that `ekf-smoother` then carried back over the
+    /// whole run; docs/estimation.md).
     pub scrub_rel: f64,
     /// Travel angle at which the yaw windows' scrub noise has doubled, rad (it grows as
     /// 1 + (β/β_s)⁴): near full lock the scrub is one error over the whole corner,
@@ -106,7 +109,7 @@ impl Default for EkfSettings {
             slide_length_m: 3.0,
             slip_rel: 0.005,
             q_yaw_per_m: 1e-5,
-            scrub_rel: 0.02,
+            scrub_rel: 0.04,
             scrub_beta_rad: 0.4,
             fallback_q_per_rad: 1e-3,
             blind_rate_var: 0.25,
@@ -119,5 +122,34 @@ impl Default for EkfSettings {
             compass_bias_sigma_rad: 5f64.to_radians(),
             compass_gate: 0.999,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::calibration::{Calibration, GyroNoise};
+    use odocab_model::Vehicle;
+
+    #[test]
+    fn a_measured_gyro_noise_replaces_the_default_white_noise_and_bias_walk() {
+        let mut cal = Calibration::nominal(&Vehicle::cycab());
+        assert_eq!(EkfSettings::calibrated(&cal), EkfSettings::default());
+        cal.gyro_noise = Some(GyroNoise {
+            white_rad_per_sqrt_s: 0.01,
+            bias_walk_rad_s_per_sqrt_s: None,
+        });
+        let white_only = EkfSettings::calibrated(&cal);
+        // One 500 Hz sample of an angle random walk N has σ = N·√500.
+        assert!((white_only.gyro_sigma_rad_s - 0.223_606_797_749_979).abs() < 1e-15);
+        assert_eq!(
+            white_only.bias_walk_rad_s_sqrt_s,
+            EkfSettings::default().bias_walk_rad_s_sqrt_s
+        );
+        cal.gyro_noise = Some(GyroNoise {
+            white_rad_per_sqrt_s: 0.01,
+            bias_walk_rad_s_per_sqrt_s: Some(3e-5),
+        });
+        assert_eq!(EkfSettings::calibrated(&cal).bias_walk_rad_s_sqrt_s, 3e-5);
     }
 }

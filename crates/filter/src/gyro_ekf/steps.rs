@@ -128,7 +128,11 @@ impl GyroEkf {
     ) -> Result<(), FilterError> {
         let x = *self.filter.state().x();
         let (x_new, f, q) = self.transition(&x, heading, geometry, dt);
-        self.filter.predict_top_rows(x_new, &f, &q)
+        self.filter.predict_top_rows(x_new, &f, &q)?;
+        if self.keep_predictions {
+            self.prediction = Some((*self.filter.state(), f));
+        }
+        Ok(())
     }
 
     /// The time update of `x` over one frame: f(x), the pose's three rows of its
@@ -348,6 +352,17 @@ mod tests {
     use crate::gyro_ekf::{EkfSettings, GyroEkf};
     use crate::Calibration;
     use odocab_model::Vehicle;
+
+    #[test]
+    fn the_yaw_scrub_doubles_at_its_travel_angle_and_grows_as_its_fourth_power() {
+        // 1 + (β/β_s)⁴ (settings: UMBmark's corners, β ≈ 0.38 at β_s = 0.4, get 1.8
+        // times the noise; circles50's 0.23, 1.1 times), either way of steering.
+        assert_eq!(lock_scrub(0.0, 0.4), 1.0);
+        assert!((lock_scrub(0.4, 0.4) - 2.0).abs() < 1e-15);
+        assert!((lock_scrub(-0.4, 0.4) - 2.0).abs() < 1e-15);
+        assert!((lock_scrub(0.38, 0.4) - 1.8145).abs() < 1e-4);
+        assert!((lock_scrub(0.23, 0.4) - 1.1093).abs() < 1e-4);
+    }
 
     /// F's pose rows are the Jacobian of f (central differences), for the gyro's and
     /// odometry's heading and every state: a sign or a factor wrong in any column

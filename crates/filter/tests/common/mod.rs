@@ -144,3 +144,12 @@ pub fn lap(minutes: f64) -> Vec<Segment> {
     let laps = (minutes * 60.0 / lap_s).ceil().max(1.0) as usize;
     one.iter().copied().cycle().take(laps * one.len()).collect()
 }
+
+/// Gives the drive an exact compass reading of the true heading every `every` frames.
+pub fn with_compass(d: &mut Drive, every: usize) {
+    for (k, (frame, truth)) in d.frames.iter_mut().zip(&d.truth).enumerate() {
+        if k % every == 0 {
+            frame.compass_rad = Some(truth.theta);
+        }
+    }
+}
