@@ -114,6 +114,11 @@ impl ModelEkf {
         })
     }
 
+    /// The full belief over (x, y, θ, v, ω), without the yaw scale's consider term.
+    pub fn belief(&self) -> &Gaussian<5> {
+        self.filter.state()
+    }
+
     /// The filter's update counts (accepted, gated…) so far.
     pub fn counts(&self) -> crate::ekf::UpdateCounts {
         self.filter.counts()

@@ -1470,3 +1470,123 @@ fn ekf_yaw_window_is_the_kalman_update_of_odometrys_turn_against_the_gyros() {
     }
     assert!(checked >= 30, "{checked} windows checked");
 }
+
+/// `model-ekf`'s (v, ω) block follows its own 2×2 Riccati recursion: nothing in the pose
+/// reaches it (F's rows 3 and 4 are 1 − α on the diagonal, α = 1 − e^(−dt/τ); Q adds
+/// q_speed·dt and q_rate·dt), and odometry measures (v, ω) directly with noise
+/// quantization/dt² + (slip_rel·v)² and quantization/dt² + (scrub_rel·ω)², v and ω the
+/// predicted ones (relaxed by α towards the command's motion). Replayed from the
+/// belief before each frame, every frame's (v, ω) covariance is the filter's.
+#[test]
+fn model_ekf_odometry_noise_adds_the_slip_of_the_speed_and_the_scrub_of_the_yaw_rate() {
+    use nalgebra::{Matrix2, Vector2};
+    let cycab = Vehicle::cycab();
+    let phi = 13f64.to_radians();
+    let d = drive(&cycab, &[seg(1.0, 1.2, phi), seg(3.0, 1.2, phi)], 0.0, None);
+    let cal = Calibration::nominal(&cycab);
+    // Slip and scrub well above the counters' quantization, so that both count.
+    let noise = ModelNoise {
+        slip_rel: 0.2,
+        scrub_rel: 0.3,
+        ..ModelNoise::default()
+    };
+    let mut model = ModelEkf::with_noise(&cal, Pose2::default(), noise).expect("valid");
+    let q = cycab.encoder().rad_per_count();
+    let encoders: Vec<_> = cycab.wheels().iter().filter(|w| w.has_encoder).collect();
+    let n = encoders.len() as f64;
+    let var_d = 2.0 * q * q * encoders.iter().map(|w| w.radius_m.powi(2)).sum::<f64>() / n / 12.0;
+    let (var_s, var_theta) = (
+        var_d / n,
+        var_d / encoders.iter().map(|w| w.y_m.powi(2)).sum::<f64>(),
+    );
+    let (mut checked, mut slip_share, mut scrub_share) = (0, 0.0f64, 0.0f64);
+    let mut last = None::<odocab_model::Time>;
+    for (f, c) in d.frames.iter().zip(&d.commands) {
+        let before = *model.belief();
+        let accepted = model.counts().accepted;
+        model.update(f, c).expect("a good frame");
+        let dt = last.map_or(0.0, |t| (f.time - t).as_secs_f64());
+        last = Some(f.time);
+        if model.counts().accepted - accepted != 1 {
+            continue;
+        }
+        let alpha = 1.0 - (-dt / noise.response_s).exp();
+        let target = odocab_model::motion(&cycab, c.front_speed_m_s, c.steer_rad);
+        let x = before.x();
+        let v = x[3] + alpha * (target.rear_speed - x[3]);
+        let w = x[4] + alpha * (target.twist.omega - x[4]);
+        let p = before.p().fixed_view::<2, 2>(3, 3) * (1.0 - alpha).powi(2)
+            + Matrix2::from_diagonal(&Vector2::new(noise.q_speed, noise.q_rate)) * dt;
+        let slip = (noise.slip_rel * v).powi(2);
+        let scrub = (noise.scrub_rel * w).powi(2);
+        let r = Matrix2::from_diagonal(&Vector2::new(
+            var_s / (dt * dt) + slip,
+            var_theta / (dt * dt) + scrub,
+        ));
+        let gain = p * (p + r).try_inverse().expect("positive");
+        let expected = p - gain * p;
+        let got = model.belief().p().fixed_view::<2, 2>(3, 3).into_owned();
+        assert!(
+            (got - expected).amax() <= 1e-9 * expected.amax(),
+            "frame {:?}: {got} vs {expected}",
+            f.time
+        );
+        slip_share = slip_share.max(slip / r[(0, 0)]);
+        scrub_share = scrub_share.max(scrub / r[(1, 1)]);
+        checked += 1;
+    }
+    assert!(checked > 1500, "{checked} frames checked");
+    assert!(
+        slip_share > 0.5 && scrub_share > 0.5,
+        "the slip ({slip_share}) and the scrub ({scrub_share}) dominate the noise"
+    );
+}
+
+/// `ekf`'s time update turns the heading by the gyro's rate over its scale, (ω_g −
+/// b)·dt/(1 + g), and adds the gyro's white noise through the same scale: Q_θθ =
+/// (σ_g·dt/(1 + g))². Read off each kept prediction (P⁻_θθ − F_θ·P·F_θᵀ, F_θ the
+/// prediction's heading row) on a drive whose gyro reads 5 % high, so that g is learnt
+/// well away from 0.
+#[test]
+fn ekf_gyro_heading_noise_is_the_white_noise_through_the_gyros_scale() {
+    use odocab_filter::gyro_ekf::GYRO_SCALE;
+    fn reads_high(_: usize, f: &mut SensorFrame) {
+        let gyro = odocab_model::GyroCalibration::seed();
+        f.gyro_v = gyro.zero_rate_v + (f.gyro_v - gyro.zero_rate_v) * 1.05;
+    }
+    let cycab = Vehicle::cycab();
+    let phi = 13f64.to_radians();
+    let turns = [seg(2.0, 1.2, phi), seg(30.0, 1.2, phi)];
+    let d = drive(&cycab, &turns, 0.0, Some(reads_high));
+    let cal = Calibration::nominal(&cycab);
+    let mut ekf = GyroEkf::new(&cal, Pose2::default())
+        .expect("valid")
+        .keeping_predictions();
+    let dt = common::DT_NS as f64 * 1e-9;
+    let (mut checked, mut largest_g) = (0, 0.0f64);
+    for (f, c) in d.frames.iter().zip(&d.commands) {
+        let before = *ekf.belief();
+        let sigma = ekf.gyro_sigma_rad_s();
+        ekf.update(f, c).expect("a good frame");
+        let Some((predicted, rows)) = ekf.take_prediction() else {
+            continue;
+        };
+        let heading_row = rows.row(2);
+        let propagated = (heading_row * before.p() * heading_row.transpose())[0];
+        let q_theta = predicted.p()[(2, 2)] - propagated;
+        if f.steer_rad < phi {
+            continue; // the ramp: the gyro's rate still small
+        }
+        let g = before.x()[GYRO_SCALE];
+        let expected = (sigma * dt / (1.0 + g)).powi(2);
+        assert!(
+            (q_theta - expected).abs() <= 1e-6 * expected,
+            "frame {:?}: Q_θθ {q_theta:e} vs {expected:e} (g = {g})",
+            f.time
+        );
+        largest_g = largest_g.max(g.abs());
+        checked += 1;
+    }
+    assert!(checked > 10_000, "{checked} frames checked");
+    assert!(largest_g > 0.01, "g learnt: {largest_g}");
+}
