@@ -11,8 +11,8 @@ use odocab_filter::{
     with_wheel_radii, Calibration, EkfSmoother, Estimator, GyroEkf, ModelEkf, OdometryEstimator,
     SeedEkf, StartPrior,
 };
-use odocab_model::{Pose2, Vehicle, WheelLaw};
-use odocab_sim::{SimSettings, Simulator};
+use odocab_model::{Pose2, Vehicle};
+use odocab_sim::Simulator;
 
 /// The oracle's prior on the gyro's bias: known to 0.01 °/s (it still walks).
 const ORACLE_BIAS_SIGMA_DEG_S: f64 = 0.01;
@@ -145,15 +145,6 @@ pub fn oracle_calibration(vehicle: &Vehicle, sim: &Simulator) -> Result<Calibrat
         start: StartPrior::SURVEYED,
         ..Calibration::nominal(vehicle)
     })
-}
-
-/// The names of the estimators, in table order.
-pub fn names(vehicle: &Vehicle) -> Result<Vec<&'static str>> {
-    let sim = Simulator::new(vehicle, &SimSettings::default(), WheelLaw::Separate, 0)?;
-    Ok(campaign_estimators(&Calibration::nominal(vehicle), &sim)?
-        .iter()
-        .map(|e| e.name())
-        .collect())
 }
 
 #[cfg(test)]
