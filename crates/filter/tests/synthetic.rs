@@ -86,6 +86,23 @@ fn nees(e: &dyn Estimator, error: Pose2) -> f64 {
     (v.transpose() * inv * v)[0]
 }
 
+/// The length of an exact-arc step from its chord and its turn: |Δs| = chord/sinc(Δθ/2).
+fn arc_length(chord: f64, dtheta: f64) -> f64 {
+    let half = dtheta / 2.0;
+    let sinc = if half == 0.0 { 1.0 } else { half.sin() / half };
+    chord / sinc
+}
+
+/// Position noise per metre: q_along along the unit direction (c, s), q_cross across it.
+fn along_across(q_along: f64, q_cross: f64, c: f64, s: f64) -> nalgebra::Matrix2<f64> {
+    nalgebra::Matrix2::new(
+        q_along * c * c + q_cross * s * s,
+        (q_along - q_cross) * s * c,
+        (q_along - q_cross) * s * c,
+        q_along * s * s + q_cross * c * c,
+    )
+}
+
 #[test]
 fn noise_free_straight_run_every_estimator_at_integration_level() {
     let cycab = Vehicle::cycab();
@@ -736,16 +753,8 @@ fn model_ekf_position_noise_is_along_and_across_each_step() {
         if chord == 0.0 {
             continue;
         }
-        let half = dtheta / 2.0;
-        let sinc = if half == 0.0 { 1.0 } else { half.sin() / half };
-        let ds = chord / sinc;
-        let (s, c) = (dy / chord, dx / chord);
-        expected += nalgebra::Matrix2::new(
-            q_along * c * c + q_cross * s * s,
-            (q_along - q_cross) * s * c,
-            (q_along - q_cross) * s * c,
-            q_along * s * s + q_cross * c * c,
-        ) * ds;
+        expected +=
+            along_across(q_along, q_cross, dx / chord, dy / chord) * arc_length(chord, dtheta);
     }
     assert_eq!(a.estimate().pose, b.estimate().pose);
     let turned = b.estimate().pose.theta - start.theta;
@@ -942,16 +951,8 @@ fn ekf_position_noise_is_along_and_across_each_step_and_grows_with_the_travel_an
         if chord == 0.0 {
             continue;
         }
-        let half = dtheta / 2.0;
-        let sinc = if half == 0.0 { 1.0 } else { half.sin() / half };
-        let ds = chord / sinc;
-        let (s, c) = (dy / chord, dx / chord);
-        expected += nalgebra::Matrix2::new(
-            q_along * c * c + q_cross * s * s,
-            (q_along - q_cross) * s * c,
-            (q_along - q_cross) * s * c,
-            q_along * s * s + q_cross * c * c,
-        ) * ds;
+        expected +=
+            along_across(q_along, q_cross, dx / chord, dy / chord) * arc_length(chord, dtheta);
     }
     assert_eq!(quiet.estimate().pose, straight_noise.estimate().pose);
     assert_eq!(quiet.estimate().pose, turn_noise.estimate().pose);
@@ -1025,14 +1026,13 @@ fn ekf_side_slip_noise_is_across_the_linkages_direction() {
         }
         let dtheta = odocab_model::wrap_angle(x[2] - before.theta);
         let half = dtheta / 2.0;
-        let sinc = if half == 0.0 { 1.0 } else { half.sin() / half };
         let phi = (f.steer_rad + last_steer) / 2.0;
         let geometry = odocab_model::SteerGeometry::unset().at(&cycab, phi);
         let beta = geometry.beta;
         let direction = before.theta + beta + half;
         let slide = odocab_model::wrap_angle(dy.atan2(dx) - direction);
         largest = largest.max(slide.abs());
-        let ds = chord / sinc;
+        let ds = arc_length(chord, dtheta);
         // R slides the way the model's steady slide says, at this step's speed and rate.
         let modelled = slides.slide(&geometry, ds * beta.cos() / dt, dtheta / dt);
         assert!(
@@ -1092,20 +1092,17 @@ fn ekf_refuses_nothing_on_noise_free_frames_and_counts_what_it_refuses() {
     assert!((ekf.estimate().pose.theta - before).abs() < 0.01);
 }
 
-/// The variance of odometry's Δs from the counters alone: one wheel's travel is the
-/// difference of two floored counts (variance 2·count²/12, count = r·rad_per_count), Δs
-/// the mean over the encoder wheels.
-fn speed_quantization_variance(vehicle: &Vehicle) -> f64 {
+/// The variances of odometry's (Δs, Δθ) from the counters alone: one wheel's travel is
+/// the difference of two floored counts (variance 2·count²/12, count = r·rad_per_count,
+/// its mean over the encoder wheels d), Δs the mean over the n encoder wheels (d/n), Δθ
+/// the least-squares fit at φ = 0 (d/Σy²).
+fn quantization_variances(vehicle: &Vehicle) -> (f64, f64) {
     let q = vehicle.encoder().rad_per_count();
-    let radii: Vec<f64> = vehicle
-        .wheels()
-        .iter()
-        .filter(|w| w.has_encoder)
-        .map(|w| w.radius_m)
-        .collect();
-    let n = radii.len() as f64;
-    let mean_r2 = radii.iter().map(|r| r * r).sum::<f64>() / n;
-    2.0 * q * q * mean_r2 / 12.0 / n
+    let encoders: Vec<_> = vehicle.wheels().iter().filter(|w| w.has_encoder).collect();
+    let n = encoders.len() as f64;
+    let var_d = 2.0 * q * q * encoders.iter().map(|w| w.radius_m.powi(2)).sum::<f64>() / n / 12.0;
+    let sum_y2 = encoders.iter().map(|w| w.y_m.powi(2)).sum::<f64>();
+    (var_d / n, var_d / sum_y2)
 }
 
 /// At rest the speed state is measured every frame, by odometry's speed (variance: the
@@ -1130,7 +1127,7 @@ fn ekf_speed_bias_and_gyro_scale_variances_at_rest_follow_their_scalar_recursion
         ..EkfSettings::default()
     };
     let mut ekf = GyroEkf::with_settings(&cal, Pose2::default(), s).expect("valid");
-    let travel = speed_quantization_variance(&cycab);
+    let travel = quantization_variances(&cycab).0;
     let dt = common::DT_NS as f64 * 1e-9;
     let (mut p_speed, mut p_bias) = (1e-4, cal.gyro_bias_sigma_rad_s.powi(2));
     let mut p_gyro_scale = cal.gyro_scale_sigma.powi(2);
@@ -1211,7 +1208,7 @@ fn ekf_speed_variance_on_the_move_adds_the_slip_of_the_speed() {
         ..EkfSettings::default()
     };
     let mut ekf = GyroEkf::with_settings(&cal, Pose2::default(), s).expect("valid");
-    let travel = speed_quantization_variance(&cycab);
+    let travel = quantization_variances(&cycab).0;
     let dt = common::DT_NS as f64 * 1e-9;
     let mut p_speed = 1e-4;
     for (k, (f, c)) in d.frames.iter().zip(&d.commands).enumerate() {
@@ -1334,9 +1331,10 @@ fn ekf_without_a_gyro_has_odometrys_heading_noise() {
             turned += odocab_model::wrap_angle(predicted.x()[2] - before).abs();
         }
         let after = wheels.estimate().pose;
-        let half = odocab_model::wrap_angle(after.theta - odometry.theta) / 2.0;
-        let sinc = if half == 0.0 { 1.0 } else { half.sin() / half };
-        rolled += (after.x - odometry.x).hypot(after.y - odometry.y) / sinc;
+        rolled += arc_length(
+            (after.x - odometry.x).hypot(after.y - odometry.y),
+            odocab_model::wrap_angle(after.theta - odometry.theta),
+        );
     }
     let diagnostics = quiet.diagnostics();
     assert_eq!(diagnostics.still_frames, 0);
@@ -1381,13 +1379,7 @@ fn ekf_yaw_window_is_the_kalman_update_of_odometrys_turn_against_the_gyros() {
         .keeping_predictions();
     let mut wheels = WheelDeadReckoning::new(&cycab, Pose2::default()).expect("valid");
     let gyro = odocab_model::GyroCalibration::seed();
-    // Encoder quantization (two floored counts per wheel, the least-squares fit at φ = 0).
-    let q = cycab.encoder().rad_per_count();
-    let encoders: Vec<_> = cycab.wheels().iter().filter(|w| w.has_encoder).collect();
-    let n = encoders.len() as f64;
-    let var_d = 2.0 * q * q * encoders.iter().map(|w| w.radius_m.powi(2)).sum::<f64>() / n / 12.0;
-    let var_s = var_d / n;
-    let var_theta = var_d / encoders.iter().map(|w| w.y_m.powi(2)).sum::<f64>();
+    let (var_s, var_theta) = quantization_variances(&cycab);
     let dt = common::DT_NS as f64 * 1e-9;
     let mut sums = (0.0, 0.0, 0.0, 0.0, 0u32, 0.0f64);
     let (mut last_rate, mut last_steer) = (None::<f64>, d.frames[0].steer_rad);
@@ -1407,9 +1399,7 @@ fn ekf_yaw_window_is_the_kalman_update_of_odometrys_turn_against_the_gyros() {
         };
         let after = wheels.estimate().pose;
         let dtheta = odocab_model::wrap_angle(after.theta - odometry.theta);
-        let half = dtheta / 2.0;
-        let sinc = if half == 0.0 { 1.0 } else { half.sin() / half };
-        let ds = (after.x - odometry.x).hypot(after.y - odometry.y) / sinc;
+        let ds = arc_length((after.x - odometry.x).hypot(after.y - odometry.y), dtheta);
         let beta = odocab_model::SteerGeometry::unset().at(&cycab, phi).beta;
         sums.0 += mean_rate * dt;
         sums.1 += dtheta;
@@ -1491,14 +1481,7 @@ fn model_ekf_odometry_noise_adds_the_slip_of_the_speed_and_the_scrub_of_the_yaw_
         ..ModelNoise::default()
     };
     let mut model = ModelEkf::with_noise(&cal, Pose2::default(), noise).expect("valid");
-    let q = cycab.encoder().rad_per_count();
-    let encoders: Vec<_> = cycab.wheels().iter().filter(|w| w.has_encoder).collect();
-    let n = encoders.len() as f64;
-    let var_d = 2.0 * q * q * encoders.iter().map(|w| w.radius_m.powi(2)).sum::<f64>() / n / 12.0;
-    let (var_s, var_theta) = (
-        var_d / n,
-        var_d / encoders.iter().map(|w| w.y_m.powi(2)).sum::<f64>(),
-    );
+    let (var_s, var_theta) = quantization_variances(&cycab);
     let (mut checked, mut slip_share, mut scrub_share) = (0, 0.0f64, 0.0f64);
     let mut last = None::<odocab_model::Time>;
     for (f, c) in d.frames.iter().zip(&d.commands) {
