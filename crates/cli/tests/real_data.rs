@@ -139,14 +139,10 @@ fn the_real_model_car_calibrates_and_replays_with_its_imu_to_the_right_end_headi
             .as_f64()
             .expect("end heading error");
         eprintln!("cpm-lab-car: {name} ATE {ate:.3} m, end heading error {heading:.2}°");
-        // Measured on the real-car branch alone: ekf 0.309 m, ekf-smoother 0.105 m, both
-        // −3.6° at the end. Merged with the slide detector and the learnt noise: 1.496 m,
-        // −158.6°, an open regression (docs/real-data.md) whose figures are printed here
-        // and asserted again once it is found; `limit` is the target then.
-        let _ = limit;
-        assert!(
-            ate.is_finite() && heading.is_finite(),
-            "{name}: {ate} m, {heading}°"
-        );
+        // Measured: ekf 0.280 m, ekf-smoother 0.107 m, both −3.5° at the end (with the
+        // seed datasheet's linearity read against the logged rate's notional range,
+        // 1.496 m and −158.6°: docs/real-data.md).
+        assert!(ate < limit, "{name}: ATE {ate} m");
+        assert!(heading.abs() < 10.0, "{name}: end heading error {heading}°");
     }
 }

@@ -17,6 +17,10 @@ const DEFAULT: &[&str] = &["odometry", "seed-ekf", "ekf"];
 
 /// Key of the recording's config saying the gyro column is a rate, not volts.
 pub const GYRO_IS_RATE: &str = "gyro_signal";
+/// The linear range given to a gyro logged in rad/s: notional, so that it never counts
+/// as saturated (the logger's own unit clipped, if it did, before it wrote the rate).
+const RATE_GYRO_RANGE_RAD_S: f64 = 1e3;
+
 /// Key saying the steering column is an encoder's counts.
 pub const STEER_IS_COUNTS: &str = "steer_signal";
 
@@ -250,9 +254,14 @@ pub fn adapt(
             s.calibration.gyro = odocab_model::GyroCalibration {
                 zero_rate_v: 0.0,
                 scale_v_per_rad_s: 1.0,
-                linear_range_rad_s: 1e3,
+                linear_range_rad_s: RATE_GYRO_RANGE_RAD_S,
                 shape: None,
             };
+            // The seed datasheet's linearity is a fraction of its gyro's ±80 °/s; read
+            // against this notional range it was 5 rad/s of unmodelled shape, and each
+            // change of rate let ekf's bias jump by σ ≈ 0.1 rad/s (the CPM car's heading
+            // −158.6° at the end instead of −3.6°). A logged rate has no datasheet here.
+            s.calibration.gyro_nonlinearity_fs = 0.0;
         }
         if config.contains_key(STEER_IS_COUNTS)
             && s.calibration.steer == odocab_filter::SteerCalibration::IDENTITY
@@ -261,4 +270,59 @@ pub fn adapt(
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use odocab_filter::gyro_ekf::BIAS;
+    use odocab_filter::{EkfSettings, Estimator, GyroEkf};
+    use odocab_model::DriveCommand;
+
+    /// A gyro logged in rad/s, read by `ekf` as `replay` sets it up: its bias's variance
+    /// grows by the bias walk alone, P₀ + q·T, however the rate changes (here ±0.5 rad/s,
+    /// a swing of 1 rad/s every 0.5 s for 20 s, with no other measurement to mix in).
+    /// With the seed datasheet's linearity read against the notional range, each swing
+    /// added 0.005² · 10³ · 1 (rad/s)²: σ ≈ 1 rad/s after 20 s.
+    #[test]
+    fn a_logged_rates_bias_grows_by_its_walk_alone_whatever_the_rate_does() {
+        let cycab = Vehicle::cycab();
+        let mut setups = vec![odocab_eval::registry::Setup {
+            name: "ekf",
+            calibration: Calibration::nominal(&cycab),
+            start: Pose2::default(),
+        }];
+        let config = BTreeMap::from([(GYRO_IS_RATE.to_string(), "rate_rad_s".to_string())]);
+        adapt(&config, &mut setups).expect("a rate gyro adapts");
+        let calibration = &setups[0].calibration;
+        let mut ekf = GyroEkf::new(calibration, Pose2::default()).expect("valid");
+        let p0 = ekf.belief().p()[(BIAS, BIAS)];
+        let dt = 0.01;
+        let frames = 2000;
+        for k in 0..=frames {
+            let t = k as f64 * dt;
+            let frame = SensorFrame {
+                time: Time::from_nanos(k * 10_000_000),
+                encoders: cycab.per_wheel(|_| None),
+                steer_rad: 0.0,
+                gyro_v: if (t / 0.5).floor() as i64 % 2 == 0 {
+                    0.5
+                } else {
+                    -0.5
+                },
+                compass_rad: None,
+                battery_v: f64::NAN,
+                fix: None,
+            };
+            ekf.update(&frame, &DriveCommand::default())
+                .expect("a good frame");
+        }
+        let walk = EkfSettings::calibrated(calibration).bias_walk_rad_s_sqrt_s;
+        let expected = p0 + walk * walk * frames as f64 * dt;
+        let got = ekf.belief().p()[(BIAS, BIAS)];
+        assert!(
+            (got - expected).abs() <= 1e-9 * expected,
+            "bias variance {got:e}, P0 + q·T = {expected:e}"
+        );
+    }
 }
