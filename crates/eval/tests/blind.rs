@@ -87,6 +87,7 @@ fn at_full_lock_and_full_speed_ekf_knows_it_is_blind() {
     let defaults = EkfSettings::calibrated(calibration());
     for seed in 101..=103 {
         let (mean, coverage, d) = run(seed, defaults);
+        eprintln!("seed {seed}: mean NEES {mean:.2}, inside the 95 % ellipse {coverage:.2}");
         // Seconds beyond the gyro's range, on odometry's heading, and seen sliding.
         assert!(d.fallback_frames > 5000 && d.slide_frames > 5000, "{d:?}");
         assert!(mean < 2.0 * band_top, "seed {seed}: mean NEES {mean}");

@@ -65,14 +65,8 @@ fn ekf(vehicle: &Vehicle, fix: FixPrior, start: Pose2, start_prior: StartPrior) 
         start: start_prior,
         ..Calibration::nominal(vehicle)
     };
-    // The fixes' noise as told: these tests are of the gate and the lever arm (with the
-    // learning, the lever-arm drive's RMS error is 0.204 m against its 0.2 m bound).
     let settings = EkfSettings {
         mass_kg: 0.0,
-        noise_learning: odocab_filter::NoiseLearning {
-            enabled: false,
-            ..Default::default()
-        },
         ..EkfSettings::default()
     };
     GyroEkf::with_settings(&calibration, start, settings).expect("valid")
@@ -116,6 +110,7 @@ fn the_lever_arm_puts_the_fix_on_its_point_of_the_body() {
         rms_error(&mut right, &d, 60.0),
         rms_error(&mut above, &d, 60.0),
     );
+    eprintln!("RMS error told the lever arm {e_right:.3} m, told none {e_above:.3} m");
     assert!(e_right < 0.2, "told the lever arm: {e_right} m");
     assert!(e_above > 0.6, "told the antenna is above R: {e_above} m");
     let diagnostics = right.diagnostics();

@@ -9,9 +9,14 @@
 //!   E[yᵀy] = tr(H P⁻ Hᵀ) + k·λ·r₀, less the gate's truncation: a consistent
 //!   innovation passes a gate at NIS c with E[NIS/k | NIS ≤ c] = κ =
 //!   P(χ²ₖ₊₂ ≤ c) / P(χ²ₖ ≤ c). So (yᵀy/κ − tr(H P⁻ Hᵀ)) / (k·r₀) has expectation λ.
+//!   Its information about λ is that of a reading with a known state times
+//!   w = (λr₀ / (λr₀ + tr(H P⁻ Hᵀ)/k))² (the Fisher information of a variance λr₀ + t
+//!   about λ, over t = 0's): it counts as w samples. Where the belief's own spread
+//!   dominates (a loose start, a blind moment) y says almost nothing about the sensor.
+//!   While `ekf` is blind (blind.rs) the innovations teach nothing at all.
 //!
-//! λ is a running mean of those samples over a prior of `prior_samples` at 1 (the
-//! calibration), then an exponential one over `window_samples` (slow enough that a bias
+//! λ is a weighted running mean of those samples over a prior of `prior_samples` at 1
+//! (the calibration), then an exponential one over `window_samples` (slow enough that a bias
 //! is not taken for noise, fast enough to follow a noise that changes), clamped to
 //! [1/`MAX_SCALE`, `MAX_SCALE`]. Refused innovations never feed it: an outlier the gate
 //! stops neither moves λ nor, by widening it, opens the gate to the next.
@@ -42,10 +47,7 @@ impl Default for NoiseLearning {
     /// two of fixes (a σ from N samples is within √(1/(2N)): 3 % and 6 %).
     fn default() -> NoiseLearning {
         NoiseLearning {
-            // Off by default for now: merged with the slide detector (blind.rs) it
-            // leaves `ekf` overconfident at full lock (tests/blind.rs, NEES 8.1 against
-            // 7.5), docs/estimation.md. Its tests turn it on (eval/tests/noise.rs).
-            enabled: false,
+            enabled: true,
             compass_prior_samples: 20.0,
             compass_window_samples: 600.0,
             fix_prior_samples: 10.0,
@@ -105,9 +107,14 @@ impl NoiseScale {
     }
 
     /// An absorbed innovation: yᵀy, tr(H P⁻ Hᵀ) and the nominal variance of one
-    /// component, r₀.
+    /// component, r₀. It counts for its information about λ relative to a reading
+    /// with a known state, (λr₀ / (λr₀ + tr/k))²: where the belief's own spread
+    /// dominates (a loose start, a blind moment), y says little about the sensor.
     pub fn innovation(&mut self, y_squared: f64, hph_trace: f64, nominal: f64) {
-        self.absorb((y_squared / self.truncation - hph_trace) / (self.dof * nominal));
+        let sample = (y_squared / self.truncation - hph_trace) / (self.dof * nominal);
+        let own = self.scale * nominal;
+        let weight = (own / (own + hph_trace.max(0.0) / self.dof)).powi(2);
+        self.absorb_weighted(sample, weight);
     }
 
     /// A reading at rest (`angular`: its deviations wrapped to (−π, π]), of nominal
@@ -139,11 +146,17 @@ impl NoiseScale {
     }
 
     fn absorb(&mut self, sample: f64) {
-        if !(self.enabled && sample.is_finite()) {
+        self.absorb_weighted(sample, 1.0);
+    }
+
+    /// The weighted running (then exponential) mean: a sample of weight w moves λ by
+    /// w/W of its difference, W the samples' total weight (at most the window).
+    fn absorb_weighted(&mut self, sample: f64, weight: f64) {
+        if !(self.enabled && sample.is_finite() && weight.is_finite() && weight > 0.0) {
             return;
         }
-        self.weight = (self.weight + 1.0).min(self.window);
-        self.scale += (sample - self.scale) / self.weight;
+        self.weight = (self.weight + weight).min(self.window);
+        self.scale += (sample - self.scale) * weight / self.weight;
         self.scale = self.scale.clamp(1.0 / MAX_SCALE, MAX_SCALE);
     }
 }
@@ -207,9 +220,9 @@ mod tests {
         // (2·1 + 4) / 3 = 2, then (3·2 + 6)/4 = 3, then the window of 4: 3 + (7 − 3)/4.
         n.innovation(4.0, 0.0, 1.0);
         assert!((n.scale() - 2.0).abs() < 1e-15);
-        n.innovation(7.0, 1.0, 1.0);
+        n.innovation(6.0, 0.0, 1.0);
         assert!((n.scale() - 3.0).abs() < 1e-15);
-        n.innovation(8.0, 1.0, 1.0);
+        n.innovation(7.0, 0.0, 1.0);
         assert!((n.scale() - 4.0).abs() < 1e-15);
         // Bounded: a run of huge samples stops at MAX_SCALE, negative ones at its inverse.
         for _ in 0..100 {
@@ -217,12 +230,30 @@ mod tests {
         }
         assert_eq!(n.scale(), MAX_SCALE);
         for _ in 0..100 {
-            n.innovation(0.0, 5.0, 1.0);
+            n.innovation(0.0, 0.0, 1.0);
         }
         assert_eq!(n.scale(), 1.0 / MAX_SCALE);
         let mut off = NoiseScale::new(false, 2.0, 4.0, Gate::OFF, 1);
         off.innovation(100.0, 0.0, 1.0);
         assert_eq!(off.scale(), 1.0);
+    }
+
+    #[test]
+    fn an_innovation_counts_for_its_information_about_the_sensor() {
+        // λ = 1, r₀ = 1, tr(HPHᵀ) = 1: weight (1/(1 + 1))² = 1/4, sample 5 − 1 = 4;
+        // over a prior of 1: 1 + (4 − 1)·(1/4)/(5/4) = 1.6.
+        let mut n = NoiseScale::new(true, 1.0, 100.0, Gate::OFF, 1);
+        n.innovation(5.0, 1.0, 1.0);
+        assert!((n.scale() - 1.6).abs() < 1e-15, "{}", n.scale());
+        // A start 4 m off told σ = 5 m, fixes of 0.5 m: y² = 32 against a trace of 50
+        // gives a sample of (32 − 50)/0.5 = −36, worth (0.25/25.25)² ≈ 1e-4 of a fix:
+        // λ barely moves (at face value, over the prior of 10, it would clamp at 1/16).
+        let mut fix = NoiseScale::new(true, 10.0, 120.0, Gate::OFF, 2);
+        fix.innovation(32.0, 50.0, 0.25);
+        let weight = (0.25f64 / 25.25).powi(2);
+        let expected = 1.0 + (-36.0 - 1.0) * weight / (10.0 + weight);
+        assert!((fix.scale() - expected).abs() < 1e-12, "{}", fix.scale());
+        assert!(fix.scale() > 0.999);
     }
 
     #[test]

@@ -328,7 +328,7 @@ impl Estimator for GyroEkf {
             self.step(&step, rate, frame, dt)?;
         } else if let Some(fix) = &frame.fix {
             // The first frame (no time step to predict over) still has its fix.
-            self.fix_update(fix);
+            self.fix_update(fix, true);
         }
         self.reader = reader;
         self.last_rate = rate;

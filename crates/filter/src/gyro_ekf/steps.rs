@@ -128,13 +128,17 @@ impl GyroEkf {
             }
             (_, None) => self.window = YawWindow::default(),
         }
+        // Blind (the gyro saturated or lost, the tyres sliding), the belief's spread is
+        // the blind model's guess, not a calibrated one: the noise is not learnt from
+        // the innovations it shapes.
+        let learn = !sliding && matches!(heading, Heading::Still | Heading::Gyro(_));
         if s.use_compass {
             if let Some(c) = frame.compass_rad {
-                self.compass_update(c, heading == Heading::Still);
+                self.compass_update(c, heading == Heading::Still, learn);
             }
         }
         if let Some(fix) = &frame.fix {
-            self.fix_update(fix);
+            self.fix_update(fix, learn);
         }
         Ok(())
     }
@@ -389,7 +393,8 @@ impl GyroEkf {
     /// 2σ²) lengthens the run; after `fix_reacquire` of them the filter is the one
     /// that is wrong: the position's variance grows by the squared innovation and the
     /// fix is absorbed ungated.
-    pub(super) fn fix_update(&mut self, fix: &PositionFix) {
+    /// `learn`: its innovation may teach the fixes' noise.
+    pub(super) fn fix_update(&mut self, fix: &PositionFix, learn: bool) {
         let nominal = fix.sigma_m.unwrap_or(self.fix.sigma_m).powi(2);
         let sigma = (nominal * self.noise.fix.scale()).sqrt();
         let x = *self.filter.state().x();
@@ -399,9 +404,11 @@ impl GyroEkf {
         let hph = (m.jacobian * self.filter.state().p() * m.jacobian.transpose()).trace();
         match self.filter.update(&m, &z) {
             UpdateOutcome::Accepted { .. } => {
-                self.noise
-                    .fix
-                    .innovation(y[0] * y[0] + y[1] * y[1], hph, nominal);
+                if learn {
+                    self.noise
+                        .fix
+                        .innovation(y[0] * y[0] + y[1] * y[1], hph, nominal);
+                }
                 self.diagnostics.fix_accepted += 1;
                 self.refused_fixes = RefusedFixes::default();
             }
@@ -441,8 +448,8 @@ impl GyroEkf {
     }
 
     /// The compass measures θ + b_c, with the noise learnt: from its spread at rest
-    /// (`still`), from its absorbed innovations on the move.
-    fn compass_update(&mut self, heading: f64, still: bool) {
+    /// (`still`), from its absorbed innovations on the move when `learn`.
+    fn compass_update(&mut self, heading: f64, still: bool, learn: bool) {
         let nominal = self.settings.compass_sigma_rad.powi(2);
         if still {
             self.noise.compass.at_rest(heading, nominal, true);
@@ -459,7 +466,7 @@ impl GyroEkf {
             true,
         );
         if self.filter.update(&m, &Vector1::new(heading)).is_accepted() {
-            if !still {
+            if learn && !still {
                 let y = odocab_model::wrap_angle(heading - predicted);
                 self.noise.compass.innovation(y * y, hph, nominal);
             }
