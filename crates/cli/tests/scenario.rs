@@ -217,6 +217,7 @@ fn a_mismatch_campaign_reports_each_cell_and_flags_the_overconfident() {
     );
     assert_eq!(cells[1]["pooled_nees"]["ekf"]["verdict"], "overconfident");
     assert!(cells[0]["pooled_nees"]["ekf"]["lower"].is_f64());
+    assert!(cells[0]["pooled_log_nees"]["ekf"]["lower"].is_f64());
     // The oracle is told the true radii: not overconfident in either.
     assert!(
         !flagged.iter().any(|f| f.ends_with("ekf-oracle")),

@@ -27,6 +27,8 @@ pub struct Track {
     samples: Vec<Sample>,
     nees_sum: f64,
     nees_count: usize,
+    /// Σ ln NEES over the same samples (`crate::pooled`, the log test).
+    log_nees_sum: f64,
 }
 
 /// One run's metrics for one estimator.
@@ -48,6 +50,10 @@ pub struct RunMetrics {
     pub rpe_deg: f64,
     /// Mean NEES of (x, y, θ) over the run; `None` without covariance.
     pub nees: Option<f64>,
+    /// Mean of ln NEES over the same samples (`crate::pooled::LOG_NEES_EXPECTED` for a
+    /// consistent filter); `None` without covariance or from a run recorded before it.
+    #[serde(default)]
+    pub log_nees: Option<f64>,
 }
 
 /// The NEES of `estimate` against `truth`, if it has a positive-definite covariance.
@@ -87,6 +93,8 @@ impl Track {
             if let Some(n) = nees(estimate, truth) {
                 self.nees_sum += n;
                 self.nees_count += 1;
+                // An error of exactly zero: ln of the smallest positive NEES, not −∞.
+                self.log_nees_sum += n.max(f64::MIN_POSITIVE).ln();
             }
         }
     }
@@ -153,6 +161,7 @@ impl Track {
             rpe_pct: 100.0 * rms(sq) / RPE_DISTANCE_M,
             rpe_deg: rms(sq_rot).to_degrees(),
             nees: (self.nees_count > 0).then(|| self.nees_sum / self.nees_count as f64),
+            log_nees: (self.nees_count > 0).then(|| self.log_nees_sum / self.nees_count as f64),
         }
     }
 }
@@ -297,6 +306,8 @@ mod tests {
         assert!(m.rpe_deg.abs() < 1e-9);
         // (0.3² + 0.3²·0 ...) / 0.09 = 1 for y only.
         assert!((m.nees.expect("covariance") - 1.0).abs() < 1e-9);
+        // Every sample's NEES is 1: its log 0.
+        assert!(m.log_nees.expect("covariance").abs() < 1e-9);
     }
 
     #[test]

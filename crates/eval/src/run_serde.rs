@@ -84,6 +84,7 @@ mod tests {
             rpe_pct: f64::NAN,
             rpe_deg: f64::NAN,
             nees: None,
+            log_nees: None,
         };
         let text = serde_json::to_string(&short).expect("serializes");
         assert!(text.contains("\"rpe_pct\":null"), "{text}");

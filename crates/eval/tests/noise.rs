@@ -34,6 +34,8 @@ fn compass(noise_deg: f64) -> SimSettings {
 struct Run {
     /// Its mean NEES.
     nees: f64,
+    /// Its mean ln NEES.
+    log_nees: f64,
     /// The compass σ it used at the end, rad.
     compass_sigma_rad: f64,
     /// That σ when `extra` began plus `after_s`, rad (NaN without `extra`).
@@ -92,8 +94,10 @@ fn run(
             track.record(t, truth.path_length_m, truth.pose, &ekf.estimate());
         }
     }
+    let metrics = track.metrics();
     Run {
-        nees: track.metrics().nees.expect("covariance"),
+        nees: metrics.nees.expect("covariance"),
+        log_nees: metrics.log_nees.expect("covariance"),
         compass_sigma_rad: ekf.compass_sigma_rad(),
         compass_sigma_later_rad: later,
     }
@@ -151,43 +155,59 @@ fn a_compass_that_turns_noisier_midway_is_followed_within_a_minute_and_a_half() 
     );
 }
 
-/// The real filter with its compass noise misstated: 2.5 times as noisy as its
-/// configured σ, over four scenarios of five runs. Learning, the pooled test finds it
-/// consistent; with the learning off, its NEES is several times higher.
+/// Four scenarios of a cell.
+const CELL: [&str; 4] = ["circles50", "figure8", "slalom", "umbmark-ccw"];
+
+/// `runs` runs of `ekf` from seed 11 on each scenario of [`CELL`]: (per-scenario mean
+/// NEES, per-scenario mean ln NEES).
+fn cell(settings: &SimSettings, learning: bool, runs: u64) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
+    CELL.iter()
+        .map(|name| {
+            (0..runs)
+                .map(|i| {
+                    let r = run(
+                        scenario(name).expect("scenario"),
+                        11 + i,
+                        settings,
+                        learning,
+                        None,
+                    );
+                    (r.nees, r.log_nees)
+                })
+                .unzip()
+        })
+        .unzip()
+}
+
+/// The pooled test and the pooled log test of a cell's runs.
+fn pooled(per_scenario: &(Vec<Vec<f64>>, Vec<Vec<f64>>)) -> (NeesSummary, NeesSummary) {
+    fn slices(v: &[Vec<f64>]) -> Vec<&[f64]> {
+        v.iter().map(Vec::as_slice).collect()
+    }
+    (
+        NeesSummary::pooled(&slices(&per_scenario.0)).expect("runs"),
+        NeesSummary::pooled_log(&slices(&per_scenario.1)).expect("runs"),
+    )
+}
+
+/// The pooled tests' power on the real filter, 20 runs on each of four scenarios: a
+/// compass 2.5 times as noisy as told, the learning off, is flagged; told the truth, or
+/// learning, it is not. A few runs of NEES near 30–80 (the gate refusing the readings
+/// it should take) make the mean test's interval wide (5 runs: lower end 2.8, not
+/// flagged); the log test sees the misstatement too (its mean well above the told
+/// compass's interval) but measures the geometric mean of a factor that varies over the
+/// runs, and has no more power here (`docs/estimation.md`, "Consistency").
 #[test]
-fn the_real_filter_with_its_compass_noise_misstated_is_consistent_only_learning() {
-    let settings = compass(2.5);
-    let pooled = |learning: bool| {
-        let per_scenario: Vec<Vec<f64>> = ["circles50", "figure8", "slalom", "umbmark-ccw"]
-            .iter()
-            .map(|name| {
-                (0..5)
-                    .map(|i| {
-                        run(
-                            scenario(name).expect("scenario"),
-                            11 + i,
-                            &settings,
-                            learning,
-                            None,
-                        )
-                        .nees
-                    })
-                    .collect()
-            })
-            .collect();
-        let slices: Vec<&[f64]> = per_scenario.iter().map(Vec::as_slice).collect();
-        eprintln!("learning {learning}: {per_scenario:?}");
-        NeesSummary::pooled(&slices).expect("runs")
-    };
-    let misstated = pooled(false);
-    let learnt = pooled(true);
-    assert_ne!(learnt.verdict(), Verdict::Overconfident, "{learnt:?}");
-    // Told 1°, the filter's NEES is several times the learnt one's (seeds 11-15: 13.0
-    // against 2.96 pooled); a few runs of NEES near 30-80 (the gate refusing the
-    // readings it should take) widen the interval so that 20 runs cannot call it
-    // overconfident (lower end 2.8): the t-interval's limit with heavy tails.
-    assert!(
-        misstated.mean > 2.0 * learnt.upper,
-        "{misstated:?} {learnt:?}"
-    );
+fn the_pooled_tests_flag_a_compass_misstated_and_pass_it_learnt() {
+    let (mean, log) = pooled(&cell(&compass(2.5), false, 20));
+    eprintln!("compass 2.5°, told 1°: pooled {mean:?}, log {log:?}");
+    let (mean_told, log_told) = pooled(&cell(&compass(1.0), false, 20));
+    eprintln!("compass as told: pooled {mean_told:?}, log {log_told:?}");
+    let (mean_learnt, log_learnt) = pooled(&cell(&compass(2.5), true, 20));
+    eprintln!("compass 2.5°, learnt: pooled {mean_learnt:?}, log {log_learnt:?}");
+    assert_eq!(mean.verdict(), Verdict::Overconfident, "{mean:?}");
+    assert!(log.mean > log_told.upper, "{log:?} {log_told:?}");
+    for s in [mean_told, log_told, mean_learnt, log_learnt] {
+        assert_ne!(s.verdict(), Verdict::Overconfident, "{s:?}");
+    }
 }

@@ -27,27 +27,35 @@ pub fn base_table(path: Option<&str>) -> Result<toml::Table> {
     toml::from_str(&text).with_context(|| path.to_string())
 }
 
-/// One cell's scenarios, and each estimator's NEES test pooled over them.
+/// One cell's scenarios, and each estimator's NEES tests pooled over them: of the
+/// runs' mean NEES, and of their mean ln NEES (`odocab_eval::pooled`).
 #[derive(Serialize)]
 pub struct CellDoc {
     cell: String,
     scenarios: Vec<ScenarioDoc>,
     #[serde(serialize_with = "crate::report::ordered_map")]
     pooled_nees: Vec<(&'static str, NeesDoc)>,
+    #[serde(serialize_with = "crate::report::ordered_map")]
+    pooled_log_nees: Vec<(&'static str, NeesDoc)>,
 }
 
 impl CellDoc {
     /// The cell `name`, its scenarios' documents and the pooled tests
-    /// ([`odocab_eval::pooled::pooled_nees`]).
+    /// ([`odocab_eval::pooled::pooled_nees`], [`odocab_eval::pooled::pooled_log_nees`]).
     pub fn new(
         name: &str,
         scenarios: Vec<ScenarioDoc>,
         pooled: Vec<(&'static str, odocab_eval::metrics::NeesSummary)>,
+        pooled_log: Vec<(&'static str, odocab_eval::metrics::NeesSummary)>,
     ) -> CellDoc {
+        let docs = |v: Vec<(&'static str, odocab_eval::metrics::NeesSummary)>| {
+            v.into_iter().map(|(n, s)| (n, s.into())).collect()
+        };
         CellDoc {
             cell: name.to_string(),
             scenarios,
-            pooled_nees: pooled.into_iter().map(|(n, s)| (n, s.into())).collect(),
+            pooled_nees: docs(pooled),
+            pooled_log_nees: docs(pooled_log),
         }
     }
 }
@@ -60,7 +68,7 @@ pub struct MismatchReport {
     first_seed: u64,
     cells: Vec<CellDoc>,
     /// Cells × scenarios × estimators found overconfident (scenario `pooled`: the
-    /// test over all of a cell's scenarios).
+    /// test over all of a cell's scenarios; `pooled-log`: its log test).
     overconfident: Vec<String>,
     /// Cells × scenarios × estimators found conservative.
     conservative: Vec<String>,
@@ -86,12 +94,17 @@ impl MismatchReport {
                     }
                 }
             }
-            for (name, n) in &c.pooled_nees {
-                let entry = format!("{} / pooled / {name}", c.cell);
-                match n.verdict {
-                    "overconfident" => overconfident.push(entry),
-                    "conservative" => conservative.push(entry),
-                    _ => {}
+            for (test, pooled) in [
+                ("pooled", &c.pooled_nees),
+                ("pooled-log", &c.pooled_log_nees),
+            ] {
+                for (name, n) in pooled {
+                    let entry = format!("{} / {test} / {name}", c.cell);
+                    match n.verdict {
+                        "overconfident" => overconfident.push(entry),
+                        "conservative" => conservative.push(entry),
+                        _ => {}
+                    }
                 }
             }
         }
@@ -146,20 +159,36 @@ impl Report for MismatchReport {
             }
             writeln!(out)?;
         }
-        writeln!(out, "pooled over the scenarios: mean NEES [95 % interval]")?;
-        for c in &self.cells {
-            write!(out, "{:<42}", c.cell)?;
-            for (name, n) in &c.pooled_nees {
-                write!(
-                    out,
-                    " {name} {:.2} [{:.2}, {:.2}]{}",
-                    n.mean,
-                    n.lower,
-                    n.upper,
-                    n.mark()
-                )?;
+        for (title, log) in [
+            (
+                "pooled over the scenarios: mean NEES [95 % interval]",
+                false,
+            ),
+            (
+                "pooled log test: 3·exp(mean ln NEES − E[ln χ²₃]) [95 % interval]",
+                true,
+            ),
+        ] {
+            writeln!(out, "{title}")?;
+            for c in &self.cells {
+                write!(out, "{:<42}", c.cell)?;
+                let pooled = if log {
+                    &c.pooled_log_nees
+                } else {
+                    &c.pooled_nees
+                };
+                for (name, n) in pooled {
+                    write!(
+                        out,
+                        " {name} {:.2} [{:.2}, {:.2}]{}",
+                        n.mean,
+                        n.lower,
+                        n.upper,
+                        n.mark()
+                    )?;
+                }
+                writeln!(out)?;
             }
-            writeln!(out)?;
         }
         writeln!(out)?;
         for (what, list) in [

@@ -58,7 +58,13 @@ pub fn campaign_report(
             .zip(results)
             .map(|(name, per_scenario)| {
                 let pooled = odocab_eval::pooled::pooled_nees(&per_scenario);
-                Ok(mismatch::CellDoc::new(name, docs(per_scenario)?, pooled))
+                let pooled_log = odocab_eval::pooled::pooled_log_nees(&per_scenario);
+                Ok(mismatch::CellDoc::new(
+                    name,
+                    docs(per_scenario)?,
+                    pooled,
+                    pooled_log,
+                ))
             })
             .collect::<Result<Vec<_>>>()?;
         return Ok(CampaignReport::Mismatch(mismatch::MismatchReport::new(
