@@ -2,19 +2,20 @@
 //! update), one full `ekf` frame (encoders, least-squares odometry, predict, updates),
 //! and the replay of one hour of 500 Hz frames held in memory, with `odometry` replayed
 //! beside it as the baseline; `ekf-smoother`'s frame and hour (its settled estimates
-//! taken as they come), against `ekf`'s in the same run.
+//! taken as they come), against `ekf`'s in the same run; `ekf`'s frame with a compass,
+//! its noise learnt and not.
 //!
 //! `cargo bench -p odocab-filter --bench estimators`
 
 #[path = "../tests/common/mod.rs"]
 mod common;
 
-use common::{drive, lap, Drive};
+use common::{drive, lap, with_compass, Drive};
 use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::{SMatrix, SVector};
 use odocab_filter::{
-    Calibration, Ekf, EkfSmoother, Estimator, Gate, Gaussian, GyroEkf, Linearized,
-    OdometryEstimator,
+    Calibration, Ekf, EkfSettings, EkfSmoother, Estimator, Gate, Gaussian, GyroEkf, Linearized,
+    NoiseLearning, OdometryEstimator,
 };
 use odocab_model::{Pose2, Vehicle};
 use std::hint::black_box;
@@ -91,6 +92,28 @@ fn frame_step(c: &mut Criterion) {
     c.bench_function("odometry frame", |b| {
         b.iter_custom(|iters| replay_frames(&make_odo, &d, iters))
     });
+    // With a compass at 10 Hz, its noise learnt (the default) or not, in the same run.
+    let mut with_readings = drive(&cycab, &lap(2.0), 0.003, None);
+    with_compass(&mut with_readings, 50);
+    for (name, enabled) in [
+        ("ekf frame, compass at 10 Hz, noise learnt", true),
+        ("ekf frame, compass at 10 Hz, learning off", false),
+    ] {
+        let settings = EkfSettings {
+            noise_learning: NoiseLearning {
+                enabled,
+                ..NoiseLearning::default()
+            },
+            ..EkfSettings::default()
+        };
+        let make = || {
+            GyroEkf::with_settings(&cal, Pose2::default(), settings)
+                .unwrap_or_else(|_| unreachable!())
+        };
+        c.bench_function(name, |b| {
+            b.iter_custom(|iters| replay_frames(&make, &with_readings, iters))
+        });
+    }
     let make_smoother =
         || EkfSmoother::new(&cal, Pose2::default()).unwrap_or_else(|_| unreachable!());
     c.bench_function("ekf-smoother frame (ekf, then the backward passes)", |b| {
