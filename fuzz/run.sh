@@ -8,7 +8,7 @@ cd "$(dirname "$0")"
 seconds=${1:-300}
 shift || true
 targets=("$@")
-[ ${#targets[@]} -gt 0 ] || targets=(csv_mapping mcap vehicle_toml sim_toml calibration_toml mapping_toml procedure_toml client_message)
+[ ${#targets[@]} -gt 0 ] || targets=(csv_mapping mcap vehicle_toml sim_toml calibration_toml mapping_toml procedure_toml client_message candump dbc_decode)
 sanitizer=${FUZZ_SANITIZER:-none}
 toolchain=+stable
 [ "$sanitizer" = none ] || toolchain=+nightly

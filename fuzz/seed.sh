@@ -5,7 +5,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 c=fuzz/corpus
-mkdir -p $c/{csv_mapping,mcap,vehicle_toml,sim_toml,calibration_toml,mapping_toml,procedure_toml,client_message}
+mkdir -p $c/{csv_mapping,mcap,vehicle_toml,sim_toml,calibration_toml,mapping_toml,procedure_toml,client_message,candump,dbc_decode}
 data=crates/log/tests/data
 for m in $data/*.toml; do
     name=$(basename "$m" .toml)
@@ -20,6 +20,15 @@ done
 for csv in $data/*.csv; do  # the native columns, no mapping
     cp "$csv" "$c/csv_mapping/seed-native-$(basename "$csv" .csv)"
 done
+# CAN: the candump fixtures; each DBC, a NUL byte, then a fixture's first frames' bytes.
+for log in $data/can/*.log; do
+    cp "$log" "$c/candump/seed-$(basename "$log" .log)"
+done
+for dbc in $data/can/*.dbc config/can/*.dbc; do
+    name=$(basename "$dbc" .dbc)
+    { cat "$dbc"; printf '\0'; printf '\x10\x27\x0f\x7f\x0a\x5b\x00\x00\x01\x64\x00\x3c\xfe\xdc\xba\x98'; } > "$c/dbc_decode/seed-$name"
+done
+cp config/can/sim.toml "$c/mapping_toml/seed-can-sim.toml"
 for v in config/cycab.toml config/car.toml config/tricycle.toml data/real/*/vehicle.toml; do
     cp "$v" "$c/vehicle_toml/seed-$(echo "$v" | tr / -)"
 done

@@ -102,7 +102,7 @@ fn run(command: Command) -> anyhow::Result<bool> {
             args::bench_data::What::Run(r) => {
                 eprintln!(
                     "{}",
-                    bench_data::run::run(&settings::bench_run(r), &progress)?
+                    bench_data::run::run(&settings::bench_run(r)?, &progress)?
                 );
             }
         },

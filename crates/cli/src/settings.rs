@@ -148,8 +148,17 @@ pub fn bench_static(a: &args::bench_data::StaticArgs) -> bench_data::gyro::Stati
 }
 
 /// `odocab bench-data run`.
-pub fn bench_run(a: &args::bench_data::RunArgs) -> bench_data::run::RunSettings {
-    bench_data::run::RunSettings {
+pub fn bench_run(a: &args::bench_data::RunArgs) -> Result<bench_data::run::RunSettings> {
+    let is_csv = a
+        .out
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("csv"));
+    if matches!(a.format, args::bench_data::RunFormat::Candump) && is_csv {
+        bail!(
+            "--format candump writes a candump log, which replay would read as CSV: give --out NAME.log"
+        );
+    }
+    Ok(bench_data::run::RunSettings {
         scenario: a.scenario.clone(),
         config: a.config.clone(),
         sim_config: a.sim_config.clone(),
@@ -161,7 +170,11 @@ pub fn bench_run(a: &args::bench_data::RunArgs) -> bench_data::run::RunSettings 
         tracker_hz: a.tracker_hz,
         tracker_sigma: a.tracker_sigma,
         truth_heading: a.truth_heading,
-    }
+        format: match a.format {
+            args::bench_data::RunFormat::Csv => bench_data::run::RunFormat::Csv,
+            args::bench_data::RunFormat::Candump => bench_data::run::RunFormat::Candump,
+        },
+    })
 }
 
 /// `odocab sim`: the run's settings; what the dashboard adds, `None` headless.

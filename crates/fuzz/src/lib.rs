@@ -23,7 +23,7 @@ use std::sync::OnceLock;
 pub type Body = fn(&[u8]);
 
 /// Every target, by the name of its corpus folder and of its cargo-fuzz binary.
-pub const TARGETS: [(&str, Body); 8] = [
+pub const TARGETS: [(&str, Body); 10] = [
     ("csv_mapping", csv_mapping),
     ("mcap", mcap),
     ("vehicle_toml", vehicle_toml),
@@ -32,7 +32,12 @@ pub const TARGETS: [(&str, Body); 8] = [
     ("mapping_toml", mapping_toml),
     ("procedure_toml", procedure_toml),
     ("client_message", client_message),
+    ("candump", can::candump),
+    ("dbc_decode", can::dbc_decode),
 ];
+
+mod can;
+pub use can::{candump, dbc_decode, DBC_SEPARATOR};
 
 /// The byte that parts a `csv_mapping` input: the mapping's TOML before it, the CSV
 /// after; an input without it is a CSV in the native columns.
@@ -73,6 +78,9 @@ pub fn csv_mapping(data: &[u8]) {
         None => None,
         Some(t) => {
             let Some(t) = text(t) else { return };
+            if can::names_a_dbc_elsewhere(t) {
+                return;
+            }
             match Mapping::from_toml_str(t, dir.join("mapping.toml")) {
                 Ok(m) => Some(m),
                 Err(e) => return one_line(e),
@@ -166,6 +174,9 @@ pub fn calibration_toml(data: &[u8]) {
 /// A mapping file alone.
 pub fn mapping_toml(data: &[u8]) {
     let Some(t) = text(data) else { return };
+    if can::names_a_dbc_elsewhere(t) {
+        return;
+    }
     if let Err(e) = Mapping::from_toml_str(t, "mapping.toml") {
         one_line(e);
     }

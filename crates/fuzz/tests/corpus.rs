@@ -81,3 +81,13 @@ fn procedure_toml() {
 fn client_message() {
     replay("client_message");
 }
+
+#[test]
+fn candump() {
+    replay("candump");
+}
+
+#[test]
+fn dbc_decode() {
+    replay("dbc_decode");
+}

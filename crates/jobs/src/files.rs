@@ -36,14 +36,16 @@ pub fn truth_beside(path: &Path) -> PathBuf {
     path.with_file_name(format!("{stem}.truth.csv"))
 }
 
-/// Reads one run: native (its truth beside it when there) or through `mapping`.
+/// Reads one run: native or a candump log through a CAN mapping (its truth beside it
+/// when there), or through a CSV `mapping` (which names its truth).
 pub fn read_run_beside(
     path: &Path,
     mapping: Option<&Mapping>,
     vehicle: &Vehicle,
 ) -> Result<RecordedRun> {
     let mut options = ReadOptions::for_vehicle(vehicle);
-    if mapping.is_none() {
+    // A CAN mapping names no truth: a candump log's is a native file beside it.
+    if mapping.is_none_or(Mapping::is_can) {
         let beside = truth_beside(path);
         if beside.exists() {
             options.truth_path = Some(beside);

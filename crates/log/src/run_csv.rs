@@ -35,10 +35,10 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
-mod convert;
+pub(crate) mod convert;
 mod layout;
 mod local_plane;
-mod mapping;
+pub(crate) mod mapping;
 mod reader;
 mod source;
 mod time;
@@ -118,4 +118,11 @@ pub fn write_run(
     run: &RecordedRun,
 ) -> Result<()> {
     writer::write_run(samples_path.as_ref(), truth_path, run)
+}
+
+/// Writes `run`'s truth alone in the native truth columns (`time_s,truth_x_m,
+/// truth_y_m[,truth_theta_rad]`), as [`write_run`] writes it beside the samples: the
+/// truth of a run whose samples are in another format (a candump log).
+pub fn write_run_truth(truth_path: impl AsRef<Path>, run: &RecordedRun) -> Result<()> {
+    writer::write_truth(truth_path.as_ref(), run)
 }

@@ -28,6 +28,7 @@ pub enum What {
     /// writes it (native CSV run format), its truth (a tracked point at 10 Hz) beside
     /// it as NAME.truth.csv.
     /// Example: odocab bench-data run --scenario figure8 --seed 7 --out fig8.csv
+    /// (or --format candump --out fig8.log: the CAN bus's log, DBC and mapping).
     Run(RunArgs),
 }
 
@@ -127,7 +128,7 @@ pub struct RunArgs {
     /// Seed of the run.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// The run's CSV (native columns).
+    /// The run's file: CSV (native columns), or the candump log with --format candump.
     #[arg(long, value_name = "FILE")]
     pub out: PathBuf,
     /// The truth's CSV. Default: beside --out, `NAME.truth.csv`.
@@ -146,4 +147,18 @@ pub struct RunArgs {
     /// The truth gives the heading too (a tracker with two prisms).
     #[arg(long)]
     pub truth_heading: bool,
+    /// csv: the native CSV columns; candump: the vehicle's CAN bus as `candump -l`
+    /// logs it, its DBC (NAME.dbc) and CAN mapping (NAME.can.toml) beside it, to read
+    /// with --mapping NAME.can.toml (docs/can.md).
+    #[arg(long, value_enum, default_value = "csv")]
+    pub format: RunFormat,
+}
+
+/// How `bench-data run` writes the run.
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+pub enum RunFormat {
+    /// The native CSV columns.
+    Csv,
+    /// A candump log with its DBC and CAN mapping.
+    Candump,
 }

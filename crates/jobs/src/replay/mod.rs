@@ -57,10 +57,14 @@ pub struct Settings {
 
 /// Runs the command.
 pub fn run(args: &Settings) -> Result<impl Report> {
-    let is_csv = args
-        .file
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("csv"));
+    // A run: a CSV file, or any file but a recording read through a mapping (a
+    // candump log through a CAN mapping).
+    let extension_is = |x: &str| {
+        args.file
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case(x))
+    };
+    let is_csv = extension_is("csv") || (args.mapping.is_some() && !extension_is("mcap"));
     let source = if is_csv {
         let calibrated = match &args.calibration {
             Some(path) => crate::vehicle::load_tracked_pose(path)?,

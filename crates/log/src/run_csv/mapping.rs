@@ -8,8 +8,10 @@ use odocab_model::run::SteerSignal;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
+mod can;
 mod truth;
 
+pub(crate) use can::CanSignals;
 use truth::{RawTruth, Section};
 pub(crate) use truth::{TruthMap, TruthPosition};
 
@@ -36,6 +38,8 @@ pub struct Mapping {
     /// Position fixes, on the log's clock: the same keys as the truth's, less the
     /// heading and the tracked point, plus their σ.
     pub(crate) fix: Option<TruthMap>,
+    /// A CAN mapping: the run file is a candump log, its columns the DBC's signals.
+    pub(crate) can: Option<CanSignals>,
 }
 
 /// CSV dialect of one file.
@@ -118,22 +122,21 @@ impl Mapping {
     /// folder resolves the truth file.
     pub fn from_toml_str(text: &str, path: impl AsRef<Path>) -> Result<Mapping> {
         let path = path.as_ref();
-        let raw: RawMapping = toml::from_str(text).map_err(|e| {
-            let line = e.span().map_or(1, |s| {
-                1 + text[..s.start.min(text.len())].matches('\n').count()
-            });
-            LogError::Line {
-                path: path.to_path_buf(),
-                line: line as u64,
-                message: e.message().trim().replace('\n', " "),
-            }
-        })?;
+        if can::is_can_mapping(text) {
+            return can::from_toml_str(text, path);
+        }
+        let raw: RawMapping = toml::from_str(text).map_err(|e| toml_error(text, path, e))?;
         raw.check(path)
     }
 
     /// The mapping file, as given.
     pub fn path(&self) -> &Path {
         &self.path
+    }
+
+    /// Whether it maps a candump log's DBC signals (its `dbc` key), not CSV columns.
+    pub fn is_can(&self) -> bool {
+        self.can.is_some()
     }
 
     /// The truth file the mapping names for the run file `run` (resolved against the
@@ -159,9 +162,22 @@ impl Mapping {
     }
 
     /// Whether the truth is on the log's clock (after the mapping's `time_offset_s`), so
-    /// the reader checks that the two overlap.
+    /// the reader checks that the two overlap. A CAN mapping's truth is a native truth
+    /// file beside the log, on its clock.
     pub fn truth_on_log_clock(&self) -> bool {
-        self.truth.as_ref().is_some_and(|t| t.offset_s.is_some())
+        self.can.is_some() || self.truth.as_ref().is_some_and(|t| t.offset_s.is_some())
+    }
+}
+
+/// A TOML error as the mapping file's line.
+fn toml_error(text: &str, path: &Path, e: toml::de::Error) -> LogError {
+    let line = e.span().map_or(1, |s| {
+        1 + text[..s.start.min(text.len())].matches('\n').count()
+    });
+    LogError::Line {
+        path: path.to_path_buf(),
+        line: line as u64,
+        message: e.message().trim().replace('\n', " "),
     }
 }
 
@@ -330,6 +346,7 @@ pub(crate) enum GyroRead {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawGyro {
+    #[serde(alias = "signal")]
     column: String,
     unit: GyroUnit,
 }
@@ -337,6 +354,7 @@ struct RawGyro {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawCompass {
+    #[serde(alias = "signal")]
     column: String,
     #[serde(default = "rad")]
     unit: AngleUnit,
@@ -494,54 +512,20 @@ impl RawMapping {
             self.time.unit,
             self.time.factor,
         )?;
-        if let Some(c) = self.encoders.counts_per_rev {
-            positive(path, "encoders.counts_per_rev", c)?;
-        }
-        let RawWheels {
-            fl,
-            fr,
-            f,
-            rl,
-            rr,
-            rear,
-        } = self.wheels;
-        let rear_axle_mean = rear.is_some();
-        if rear_axle_mean && (rl.is_some() || rr.is_some()) {
-            return Err(err(
-                path,
-                "wheels.rear",
-                "the rear axle's centre, one reading for both rear wheels: give it or wheels.rl and wheels.rr, not both",
-            ));
-        }
-        let (rr, rr_name) = match rear {
-            Some(axle) => (Some(axle), "rear"),
-            None => (rr, "rr"),
-        };
-        let mut wheels: [Option<WheelMap>; 5] = Default::default();
-        for (i, (name, raw)) in [("fl", fl), ("fr", fr), ("f", f), ("rl", rl), (rr_name, rr)]
-            .into_iter()
-            .enumerate()
-        {
-            if let Some(raw) = raw {
-                wheels[i] = Some(raw.check(path, name, &self.encoders)?);
-            }
-        }
-        let steer = self.steer.map(|s| s.check(path)).transpose()?;
-        let gyro = self.gyro.map(|g| {
-            let deg = Conv::mul(std::f64::consts::PI / 180.0);
-            let (conv, read) = match g.unit {
-                GyroUnit::V => (Conv::IDENTITY, GyroRead::Volts),
-                GyroUnit::MV => (Conv::div(1e3), GyroRead::Volts),
-                GyroUnit::DegS => (deg, GyroRead::Rate),
-                GyroUnit::RadS => (Conv::IDENTITY, GyroRead::Rate),
-                GyroUnit::Deg => (deg, GyroRead::Angle),
-                GyroUnit::Rad => (Conv::IDENTITY, GyroRead::Angle),
-            };
-            (column("gyro.column", g.column, conv), read)
-        });
-        let compass = self
-            .compass
-            .map(|c| column("compass.column", c.column, angle_conv(Some(c.unit))));
+        let Signals {
+            wheels,
+            rear_axle_mean,
+            steer,
+            gyro,
+            compass,
+        } = check_signals(
+            path,
+            &self.encoders,
+            self.wheels,
+            self.steer,
+            self.gyro,
+            self.compass,
+        )?;
         let truth = self
             .truth
             .map(|t| t.check(Section::Truth, path, &csv))
@@ -565,8 +549,81 @@ impl RawMapping {
             compass,
             truth,
             fix,
+            can: None,
         })
     }
+}
+
+/// The odometry signals both mappings name (a CSV column or a DBC signal), checked.
+pub(crate) struct Signals {
+    pub wheels: [Option<WheelMap>; 5],
+    pub rear_axle_mean: bool,
+    pub steer: Option<SteerMap>,
+    pub gyro: Option<(Column, GyroRead)>,
+    pub compass: Option<Column>,
+}
+
+fn check_signals(
+    path: &Path,
+    encoders: &RawEncoders,
+    wheels: RawWheels,
+    steer: Option<RawSteer>,
+    gyro: Option<RawGyro>,
+    compass: Option<RawCompass>,
+) -> Result<Signals> {
+    if let Some(c) = encoders.counts_per_rev {
+        positive(path, "encoders.counts_per_rev", c)?;
+    }
+    let RawWheels {
+        fl,
+        fr,
+        f,
+        rl,
+        rr,
+        rear,
+    } = wheels;
+    let rear_axle_mean = rear.is_some();
+    if rear_axle_mean && (rl.is_some() || rr.is_some()) {
+        return Err(err(
+                path,
+                "wheels.rear",
+                "the rear axle's centre, one reading for both rear wheels: give it or wheels.rl and wheels.rr, not both",
+            ));
+    }
+    let (rr, rr_name) = match rear {
+        Some(axle) => (Some(axle), "rear"),
+        None => (rr, "rr"),
+    };
+    let mut wheels: [Option<WheelMap>; 5] = Default::default();
+    for (i, (name, raw)) in [("fl", fl), ("fr", fr), ("f", f), ("rl", rl), (rr_name, rr)]
+        .into_iter()
+        .enumerate()
+    {
+        if let Some(raw) = raw {
+            wheels[i] = Some(raw.check(path, name, encoders)?);
+        }
+    }
+    let steer = steer.map(|s| s.check(path)).transpose()?;
+    let gyro = gyro.map(|g| {
+        let deg = Conv::mul(std::f64::consts::PI / 180.0);
+        let (conv, read) = match g.unit {
+            GyroUnit::V => (Conv::IDENTITY, GyroRead::Volts),
+            GyroUnit::MV => (Conv::div(1e3), GyroRead::Volts),
+            GyroUnit::DegS => (deg, GyroRead::Rate),
+            GyroUnit::RadS => (Conv::IDENTITY, GyroRead::Rate),
+            GyroUnit::Deg => (deg, GyroRead::Angle),
+            GyroUnit::Rad => (Conv::IDENTITY, GyroRead::Angle),
+        };
+        (column("gyro.column", g.column, conv), read)
+    });
+    let compass = compass.map(|c| column("compass.column", c.column, angle_conv(Some(c.unit))));
+    Ok(Signals {
+        wheels,
+        rear_axle_mean,
+        steer,
+        gyro,
+        compass,
+    })
 }
 
 /// Fixes in lat and lon are projected onto the truth's plane when the truth is in lat

@@ -47,7 +47,10 @@ pub(crate) fn read_run(
         });
     }
     let csv_settings = mapping.map_or_else(CsvSettings::default, |m| m.csv.clone());
-    let mut src = Source::open(path, &csv_settings)?;
+    let mut src = match mapping.and_then(|m| m.can.as_ref()) {
+        Some(can) => Source::candump(path, can, &csv_settings)?,
+        None => Source::open(path, &csv_settings)?,
+    };
     let mut header = src.header()?;
     let mut layout = match mapping {
         None => native_layout(&src, &mut header, options)?,

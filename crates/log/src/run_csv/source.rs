@@ -1,9 +1,10 @@
 //! An open CSV file (its dialect, the lines skipped above its header), its header, and
 //! its cells: the parsing every reader shares.
 
+use crate::can::rows::CanRows;
 use crate::error::{LogError, Result};
 use crate::run_csv::convert::{not_a_number, quoted, Conv};
-use crate::run_csv::mapping::{Column, CsvSettings};
+use crate::run_csv::mapping::{CanSignals, Column, CsvSettings};
 use std::fs::File;
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
@@ -13,10 +14,17 @@ pub(super) const NATIVE_COLUMNS: &str = "time_s, enc_{fl,fr,f,rl,rr}, speed_{fl,
      steer_rad, steer_counts, gyro_v, gyro_dps, gyro_rad_s, compass_rad, truth_x_m, \
      truth_y_m, truth_theta_rad, fix_x_m, fix_y_m, fix_sigma_m";
 
+/// Where the rows come from.
+enum Rows {
+    Csv(csv::Reader<BufReader<File>>),
+    /// A candump log's instants, as rows of its mapping's signals.
+    Can(Box<CanRows>),
+}
+
 /// An open CSV file with its line count before the header.
 pub(super) struct Source {
     pub(super) path: PathBuf,
-    pub(super) rdr: csv::Reader<BufReader<File>>,
+    rows: Rows,
     pub(super) skipped: u64,
     pub(super) len: u64,
     /// A file without a header: the mapping's columns and their key.
@@ -66,8 +74,29 @@ impl Source {
             .from_reader(buf);
         Ok(Source {
             path: path.to_path_buf(),
-            rdr,
+            rows: Rows::Csv(rdr),
             skipped,
+            len,
+            columns: csv_settings.columns.clone(),
+        })
+    }
+
+    /// A candump log read through a CAN mapping's signals (`csv_settings.columns`).
+    pub(super) fn candump(
+        path: &Path,
+        signals: &CanSignals,
+        csv_settings: &CsvSettings,
+    ) -> Result<Source> {
+        let len = std::fs::metadata(path)
+            .map_err(|source| LogError::Io {
+                path: path.to_path_buf(),
+                source,
+            })?
+            .len();
+        Ok(Source {
+            path: path.to_path_buf(),
+            rows: Rows::Can(Box::new(CanRows::open(path, signals)?)),
+            skipped: 0,
             len,
             columns: csv_settings.columns.clone(),
         })
@@ -108,7 +137,13 @@ impl Source {
                 columns_key: Some(key.clone()),
             });
         }
-        let (names, line): (Vec<String>, u64) = match self.rdr.byte_headers() {
+        let Rows::Csv(rdr) = &mut self.rows else {
+            return Err(LogError::File {
+                path: self.path.clone(),
+                message: "a candump log is read through a mapping's DBC signals".into(),
+            });
+        };
+        let (names, line): (Vec<String>, u64) = match rdr.byte_headers() {
             Ok(h) => (
                 h.iter()
                     .map(|f| String::from_utf8_lossy(f.trim_ascii()).into_owned())
@@ -138,9 +173,14 @@ impl Source {
 
     /// The next row into `rec`; `Ok(None)` at the end, else its line.
     pub(super) fn next(&mut self, rec: &mut csv::ByteRecord) -> Result<Option<u64>> {
-        match self.rdr.read_byte_record(rec) {
-            Ok(true) => {
-                let line = rec.position().map_or(0, |p| p.line()) + self.skipped;
+        let read = match &mut self.rows {
+            Rows::Csv(rdr) => rdr
+                .read_byte_record(rec)
+                .map(|more| more.then(|| rec.position().map_or(0, |p| p.line()) + self.skipped)),
+            Rows::Can(rows) => return rows.next(rec),
+        };
+        match read {
+            Ok(Some(line)) => {
                 if let Some((names, key)) = &self.columns {
                     if rec.len() != names.len() {
                         return Err(self.line_err(
@@ -151,7 +191,7 @@ impl Source {
                 }
                 Ok(Some(line))
             }
-            Ok(false) => Ok(None),
+            Ok(None) => Ok(None),
             Err(e) => Err(self.csv_err(e)),
         }
     }

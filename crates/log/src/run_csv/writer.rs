@@ -195,7 +195,7 @@ pub(crate) fn write_run(
     Ok(())
 }
 
-fn write_truth(path: &Path, run: &RecordedRun) -> Result<()> {
+pub(crate) fn write_truth(path: &Path, run: &RecordedRun) -> Result<()> {
     let heading = run.truth.iter().any(|t| !t.theta_rad.is_nan());
     let mut out = Out::create(path)?;
     out.put(if heading {
