@@ -56,7 +56,7 @@ fn bench(c: &mut Criterion) {
     group.sample_size(10);
     group.bench_function("baseline_sum", |b| b.iter(|| sum_lanes(black_box(&y))));
     group.bench_function(format!("oadev_{}_taus", ms.len()), |b| {
-        b.iter(|| overlapping_adev(black_box(&y), 0.002, &ms))
+        b.iter(|| overlapping_adev(black_box(&y), 0.002, &ms).expect("no worker panics"))
     });
     let x = odocab_calib::allan::phase(&y, 0.002);
     for m in [1usize, 64, 4096, 262_144, 4_194_304] {

@@ -119,25 +119,22 @@ pub fn adev_at(x: &[f64], m: usize, tau0: f64) -> Option<(f64, usize)> {
 }
 
 /// The overlapping Allan deviation at each cluster size of `ms`, °/s (the rate's unit).
-pub fn overlapping_adev(rate: &[f64], tau0: f64, ms: &[usize]) -> Vec<f64> {
+pub fn overlapping_adev(rate: &[f64], tau0: f64, ms: &[usize]) -> Result<Vec<f64>> {
     let x = phase(rate, tau0);
-    adev_all(&x, tau0, ms)
+    Ok(adev_all(&x, tau0, ms)?
         .into_iter()
         .map(|r| r.map_or(f64::NAN, |(d, _)| d))
-        .collect()
+        .collect())
 }
 
 /// [`adev_at`] at every m of `ms`. Sizes that double (m, 2m, 4m, up to [`CHAIN`] of
 /// them) are computed in one pass: x_{k+2m} of one is x_{k+m'} of the next, so a chain
 /// of c sizes reads c + 2 streams of the phase instead of 3c (for large m each stream
 /// comes from memory). The chains are shared out between the machine's cores (at most
-/// [`MAX_THREADS`]).
-pub fn adev_all(x: &[f64], tau0: f64, ms: &[usize]) -> Vec<Option<(f64, usize)>> {
+/// [`MAX_THREADS`]); a worker's panic is an error, not a curve with holes.
+pub fn adev_all(x: &[f64], tau0: f64, ms: &[usize]) -> Result<Vec<Option<(f64, usize)>>> {
     let groups = chains(ms);
-    let threads = std::thread::available_parallelism()
-        .map_or(1, |n| n.get())
-        .clamp(1, MAX_THREADS)
-        .min(groups.len().max(1));
+    let threads = crate::parallel::threads(groups.len(), MAX_THREADS);
     let mut out = vec![None; ms.len()];
     let run = |g: &Vec<usize>| -> Vec<(usize, Option<(f64, usize)>)> {
         let sizes: Vec<usize> = g.iter().map(|&i| ms[i]).collect();
@@ -148,32 +145,19 @@ pub fn adev_all(x: &[f64], tau0: f64, ms: &[usize]) -> Vec<Option<(f64, usize)>>
         for (i, r) in groups.iter().flat_map(run) {
             out[i] = r;
         }
-        return out;
+        return Ok(out);
     }
-    std::thread::scope(|scope| {
-        let handles: Vec<_> = (0..threads)
-            .map(|t| {
-                let (groups, run) = (&groups, &run);
-                // Interleaved, so that each thread gets small and large m alike.
-                scope.spawn(move || {
-                    (t..groups.len())
-                        .step_by(threads)
-                        .flat_map(|i| run(&groups[i]))
-                        .collect::<Vec<_>>()
-                })
-            })
-            .collect();
-        for h in handles {
-            // A worker cannot panic (no unwrap; slices are taken within bounds); if
-            // one did, its τ stay None and are dropped from the curve.
-            if let Ok(results) = h.join() {
-                for (i, r) in results {
-                    out[i] = r;
-                }
-            }
-        }
-    });
-    out
+    // Interleaved, so that each thread gets small and large m alike.
+    let shares = crate::parallel::on_threads(threads, "Allan deviation", |t| {
+        (t..groups.len())
+            .step_by(threads)
+            .flat_map(|i| run(&groups[i]))
+            .collect::<Vec<_>>()
+    })?;
+    for (i, r) in shares.into_iter().flatten() {
+        out[i] = r;
+    }
+    Ok(out)
 }
 
 /// Sizes per pass, at most.
@@ -331,7 +315,7 @@ pub fn analyze(rate: &[f64], tau0: f64) -> Result<AllanResult> {
     let mut tau_s = Vec::with_capacity(ms.len());
     let mut adev = Vec::with_capacity(ms.len());
     let mut terms = Vec::with_capacity(ms.len());
-    for (&m, result) in ms.iter().zip(adev_all(&x, tau0, &ms)) {
+    for (&m, result) in ms.iter().zip(adev_all(&x, tau0, &ms)?) {
         if let Some((d, n)) = result {
             tau_s.push(m as f64 * tau0);
             adev.push(d);
@@ -531,7 +515,7 @@ mod tests {
     fn adev_of_a_known_sequence() {
         // y = +1, −1, +1, −1: every m = 1 term is (y_{k+1} − y_k)·τ0 = ∓2·τ0.
         let y = [1.0, -1.0, 1.0, -1.0, 1.0];
-        let d = overlapping_adev(&y, 0.5, &[1]);
+        let d = overlapping_adev(&y, 0.5, &[1]).expect("no worker panics");
         assert!((d[0] - 2f64.sqrt()).abs() < 1e-12, "{d:?}");
     }
 

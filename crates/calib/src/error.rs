@@ -43,6 +43,15 @@ pub enum CalibError {
     /// The calibrated vehicle could not be made into an estimator's calibration.
     #[error(transparent)]
     Filter(#[from] FilterError),
+    /// A worker thread of a parallel computation panicked: its share of the results is
+    /// missing, so there is no result (`parallel.rs`).
+    #[error("a worker thread of the {what} panicked (a bug): {message}")]
+    WorkerPanicked {
+        /// What was being computed.
+        what: &'static str,
+        /// The panic's message.
+        message: String,
+    },
 }
 
 /// Result alias of this crate.

@@ -27,6 +27,7 @@ pub mod file;
 pub mod gyro;
 pub mod odometry;
 pub mod odometry_fit;
+mod parallel;
 pub mod plot;
 pub mod umbmark;
 

@@ -81,7 +81,7 @@ fn cumulative_sums_match_the_definition() {
     let y = recording(0.05, 1e-2, 50.0, 60.0, 4);
     let tau0 = 0.02;
     let ms = cluster_sizes(y.len());
-    let fast = overlapping_adev(&y, tau0, &ms);
+    let fast = overlapping_adev(&y, tau0, &ms).expect("no worker panics");
     for (&m, d) in ms.iter().zip(&fast) {
         let n = y.len() + 1 - 2 * m;
         let mean = |k: usize| y[k..k + m].iter().sum::<f64>() / m as f64;

@@ -260,7 +260,7 @@ pub(super) fn search_time_offsets(
     free: &[usize],
     trajs: &[Trajectory],
     scales: &lm::Scales,
-) {
+) -> Result<()> {
     for &j in free {
         let Kind::TimeOffset(run) = problem.layout.params[j].kind else {
             continue;
@@ -299,7 +299,7 @@ pub(super) fn search_time_offsets(
             let centre = best.1;
             let n = (half / step) as i32;
             let taus: Vec<f64> = (-n..=n).map(|i| centre + f64::from(i) * step).collect();
-            for (c, tau) in lm::par_map(&taus, at).into_iter().zip(taus) {
+            for (c, tau) in lm::par_map(&taus, at)?.into_iter().zip(taus) {
                 if c < best.0 {
                     best = (c, tau);
                 }
@@ -307,6 +307,7 @@ pub(super) fn search_time_offsets(
         }
         values[j] = best.1;
     }
+    Ok(())
 }
 
 #[cfg(test)]

@@ -144,14 +144,14 @@ impl Problem<'_> {
 
     /// Forward-difference Jacobian over the `free` parameters, columns shared between
     /// the available cores; a column whose parameter leaves R's trajectory alone
-    /// (tracker, time offset) reuses `base`.
+    /// (tracker, time offset) reuses `base`. A worker's panic is an error.
     pub(crate) fn jacobian(
         &self,
         values: &[f64],
         free: &[usize],
         r0: &DVector<f64>,
         base: &[Trajectory],
-    ) -> DMatrix<f64> {
+    ) -> Result<DMatrix<f64>> {
         let m = r0.len();
         let column = |j: usize| -> DVector<f64> {
             let p = &self.layout.params[j];
@@ -178,71 +178,44 @@ impl Problem<'_> {
             };
             (r - r0) / h
         };
-        let threads = std::thread::available_parallelism()
-            .map(|n| n.get())
-            .unwrap_or(1)
-            .clamp(1, 8)
-            .min(free.len().max(1));
+        let threads = crate::parallel::threads(free.len(), 8);
         let columns: Vec<DVector<f64>> = if threads <= 1 {
             free.iter().map(|&j| column(j)).collect()
         } else {
-            let mut out: Vec<Option<DVector<f64>>> = vec![None; free.len()];
-            std::thread::scope(|scope| {
-                let handles: Vec<_> = (0..threads)
-                    .map(|t| {
-                        let column = &column;
-                        scope.spawn(move || {
-                            (t..free.len())
-                                .step_by(threads)
-                                .map(|c| (c, column(free[c])))
-                                .collect::<Vec<_>>()
-                        })
-                    })
-                    .collect();
-                for h in handles {
-                    if let Ok(cols) = h.join() {
-                        for (c, col) in cols {
-                            out[c] = Some(col);
-                        }
-                    }
-                }
-            });
-            out.into_iter()
-                .map(|c| c.unwrap_or_else(|| DVector::zeros(m)))
-                .collect()
+            let mut out: Vec<DVector<f64>> = vec![DVector::zeros(m); free.len()];
+            let shares = crate::parallel::on_threads(threads, "Jacobian", |t| {
+                (t..free.len())
+                    .step_by(threads)
+                    .map(|c| (c, column(free[c])))
+                    .collect::<Vec<_>>()
+            })?;
+            for (c, col) in shares.into_iter().flatten() {
+                out[c] = col;
+            }
+            out
         };
         let mut j = DMatrix::zeros(m, free.len());
         for (c, col) in columns.iter().enumerate() {
             j.set_column(c, col);
         }
-        j
+        Ok(j)
     }
 }
 
 /// `f` of each of `items`, in order, shared between the available cores (at most 8).
-pub(crate) fn par_map<T: Sync, R: Send>(items: &[T], f: impl Fn(&T) -> R + Sync) -> Vec<R> {
-    let threads = std::thread::available_parallelism()
-        .map(|n| n.get())
-        .unwrap_or(1)
-        .clamp(1, 8)
-        .min(items.len().max(1));
+pub(crate) fn par_map<T: Sync, R: Send>(items: &[T], f: impl Fn(&T) -> R + Sync) -> Result<Vec<R>> {
+    let threads = crate::parallel::threads(items.len(), 8);
     if threads <= 1 {
-        return items.iter().map(&f).collect();
+        return Ok(items.iter().map(&f).collect());
     }
     let chunk = items.len().div_ceil(threads);
-    std::thread::scope(|scope| {
-        let handles: Vec<_> = items
+    let parts = crate::parallel::on_threads(threads, "parallel map", |t| {
+        items
             .chunks(chunk)
-            .map(|part| {
-                let f = &f;
-                scope.spawn(move || part.iter().map(f).collect::<Vec<R>>())
-            })
-            .collect();
-        handles
-            .into_iter()
-            .flat_map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
-            .collect()
-    })
+            .nth(t)
+            .map_or_else(Vec::new, |part| part.iter().map(&f).collect::<Vec<R>>())
+    })?;
+    Ok(parts.into_iter().flatten().collect())
 }
 
 /// Below this many windows a group's MAD says little (of three residuals, two alike
@@ -410,7 +383,7 @@ pub(crate) fn solve(
     let mut w = weights(&r, &problem.windows, &scales, s.loss);
     while iterations < s.max_iterations && n > 0 {
         iterations += 1;
-        let jac = problem.jacobian(&x, free, &r, &trajs);
+        let jac = problem.jacobian(&x, free, &r, &trajs)?;
         let jw = weighted_rows(&jac, &w);
         let a = jac.transpose() * &jw;
         let g = jw.transpose() * &r;
@@ -462,7 +435,7 @@ pub(crate) fn solve(
         }
     }
     // Covariance from the final weighted Jacobian.
-    let jac = problem.jacobian(&x, free, &r, &trajs);
+    let jac = problem.jacobian(&x, free, &r, &trajs)?;
     let jw = weighted_rows(&jac, &w);
     let a = jac.transpose() * &jw;
     let m = r.len();

@@ -284,7 +284,7 @@ pub fn calibrate_odometry(
     // The clock offsets: a coarse search first, as the residuals' robust weights
     // would let LM settle where a wrong offset's transitions count as outliers.
     let mut start = nominal_values.clone();
-    search_time_offsets(&problem, &mut start, &free, &t0, &scales0);
+    search_time_offsets(&problem, &mut start, &free, &t0, &scales0)?;
     let nominal_values = start.clone();
     let ate_nominal: Vec<f64> = match problem.model(&nominal_values) {
         Ok(model) => (0..runs.len())
@@ -315,7 +315,7 @@ pub fn calibrate_odometry(
     );
     // Structural test at the start: no effect, or a combination of others. One
     // Jacobian: a refused parameter's column is dropped, the others do not change.
-    let mut jac = problem.jacobian(&start, &free, &rs, &ts);
+    let mut jac = problem.jacobian(&start, &free, &rs, &ts)?;
     loop {
         if free.is_empty() {
             break;
@@ -478,7 +478,7 @@ pub fn calibrate_odometry(
                 // The clock offsets again, around the fitted values: a first search at
                 // the nominal parameters may have picked a wrong basin.
                 let mut again = s.values.clone();
-                search_time_offsets(&problem, &mut again, &free, &s.trajectories, &s.scales);
+                search_time_offsets(&problem, &mut again, &free, &s.trajectories, &s.scales)?;
                 let moved = free.iter().enumerate().any(|(k, &j)| {
                     (again[j] - s.values[j]).abs() > 3.0 * s.covariance[(k, k)].max(0.0).sqrt()
                 });
