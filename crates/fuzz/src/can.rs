@@ -127,7 +127,8 @@ pub fn dbc_decode(data: &[u8]) {
                         let mut buf = vec![0u8; window.len()];
                         if s.layout.insert(&mut buf, raw) {
                             let again = s.decode(&buf).map(|x| x.raw);
-                            if (v.raw as f64) == v.physical {
+                            // Encoding goes through the f64 value: exact below 2⁵³.
+                            if v.physical as i128 == v.raw {
                                 assert_eq!(again, Some(v.raw), "{} re-encoded", s.name);
                             }
                         }
