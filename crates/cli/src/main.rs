@@ -43,7 +43,7 @@ fn main() -> ExitCode {
         Err(e) if output::is_broken_pipe(&e) => ExitCode::SUCCESS,
         Err(e) => {
             // One line, each cause once, never a backtrace.
-            eprintln!("error: {}", output::chain(e.as_ref()));
+            eprintln!("error: {}", odocab_jobs::error::chain(e.as_ref()));
             ExitCode::from(2)
         }
     }

@@ -1,11 +1,11 @@
 //! The binary's one writer of stdout, and how an error ends a command. A report goes
 //! through a buffered writer whose errors are returned, never a panic: a closed pipe
 //! (`odocab scenario all | head`) ends the command quietly, a full disk with one line.
-//! An error is printed once, as its chain of causes on one line.
+//! An error is printed once, as its chain of causes on one line
+//! ([`odocab_jobs::error::chain`]).
 
 use anyhow::Result;
 use odocab_jobs::report::{write, ErasedReport};
-use std::error::Error;
 use std::io::{self, Write};
 
 /// Writes `report` on stdout: one JSON document with `json`, else the table.
@@ -38,61 +38,32 @@ pub fn is_broken_pipe(error: &anyhow::Error) -> bool {
     })
 }
 
-/// The error and its causes on one line, `a: b: c`, each printed once (every library
-/// message says only its own part; a multi-line message is joined).
-pub fn chain(error: &(dyn Error + 'static)) -> String {
-    let mut parts = Vec::new();
-    let mut cause = Some(error);
-    while let Some(e) = cause {
-        let text = e.to_string();
-        let line = text
-            .lines()
-            .map(str::trim)
-            .filter(|l| !l.is_empty())
-            .collect::<Vec<_>>()
-            .join(" ");
-        if !line.is_empty() {
-            parts.push(line);
-        }
-        cause = e.source();
-    }
-    parts.join(": ")
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use anyhow::Context;
-
-    #[derive(Debug, thiserror::Error)]
-    #[error("fit failed")]
-    struct Fit(#[source] io::Error);
+    use odocab_jobs::error::Context;
 
     #[test]
-    fn each_cause_is_printed_once_in_order() {
-        let inner = io::Error::other("the runs never turn");
-        let e = Err::<(), _>(Fit(inner))
-            .context("run.csv")
-            .expect_err("an error");
-        assert_eq!(
-            chain(e.as_ref()),
-            "run.csv: fit failed: the runs never turn"
+    fn anyhow_prints_a_jobs_chain_as_the_jobs_do() {
+        let e = anyhow::Error::from(
+            Err::<(), _>(io::Error::other("the runs never turn"))
+                .context("run.csv")
+                .expect_err("an error"),
         );
-        // anyhow's own chain printer agrees.
-        assert_eq!(format!("{e:#}"), chain(e.as_ref()));
-    }
-
-    #[test]
-    fn a_multi_line_message_is_joined() {
-        let e = anyhow::anyhow!("first\n  second\n").context("file");
-        assert_eq!(chain(e.as_ref()), "file: first second");
+        let chain = odocab_jobs::error::chain(e.as_ref());
+        assert_eq!(chain, "run.csv: the runs never turn");
+        assert_eq!(format!("{e:#}"), chain);
     }
 
     #[test]
     fn a_broken_pipe_is_recognized_through_context() {
-        let e = Err::<(), _>(io::Error::from(io::ErrorKind::BrokenPipe))
-            .context("writing the table")
-            .expect_err("an error");
+        // A job's error naming the output, its cause the closed pipe.
+        let e = anyhow::Error::from(
+            Err::<(), _>(io::Error::from(io::ErrorKind::BrokenPipe))
+                .context("writing the table")
+                .expect_err("an error"),
+        )
+        .context("bench-data");
         assert!(is_broken_pipe(&e));
         assert!(!is_broken_pipe(&anyhow::anyhow!("other")));
     }

@@ -1,9 +1,9 @@
 //! `odocab allan`: the overlapping Allan deviation of a static gyro recording and the
 //! noise figures read from it (angle random walk, bias instability, rate random walk).
 
+use crate::error::{bail, Context, Result};
 use crate::files::{read_calibration, write_calibration};
 use crate::report::Report;
-use anyhow::{anyhow, bail, Context, Result};
 use odocab_calib::allan::{analyze, AllanResult, MIN_SAMPLES};
 use odocab_calib::file::GyroSection;
 use odocab_calib::gyro::plot;
@@ -101,9 +101,9 @@ pub fn run(args: &Settings) -> Result<impl Report> {
         let file = read_calibration(path)?;
         let g: GyroSection = file
             .gyro
-            .ok_or_else(|| anyhow!("{}: no [gyro] section", path.display()))?;
-        scale = g.scale_v_per_dps.ok_or_else(|| {
-            anyhow!(
+            .with_context(|| format!("{}: no [gyro] section", path.display()))?;
+        scale = g.scale_v_per_dps.with_context(|| {
+            format!(
                 "{}: no gyro.scale_v_per_dps (run calibrate gyro)",
                 path.display()
             )
@@ -119,8 +119,8 @@ pub fn run(args: &Settings) -> Result<impl Report> {
         scale_from = "--scale-v-per-dps".into();
     }
     let rec = read(&args.file, zero_v, scale)?;
-    let result = analyze(&rec.rate_dps, rec.period_s)
-        .map_err(|e| anyhow!("{}: {e}", args.file.display()))?;
+    let result =
+        analyze(&rec.rate_dps, rec.period_s).with_context(|| args.file.display().to_string())?;
     drop(rec.rate_dps);
     if let Some(svg_path) = &args.plot {
         let title = format!("Allan deviation: {}", crate::files::file_name(&args.file));

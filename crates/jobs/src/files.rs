@@ -1,7 +1,7 @@
 //! The files the jobs share: a calibration file read (or empty) and written, a
 //! recorded run read with its truth beside it, and the `DX,DY` of a tracked point.
 
-use anyhow::{anyhow, Result};
+use crate::error::{Context, Result};
 use odocab_calib::file::CalibrationFile;
 use odocab_log::run_csv::{read_run, Mapping, ReadOptions};
 use odocab_model::run::RecordedRun;
@@ -12,20 +12,16 @@ use std::path::{Path, PathBuf};
 /// The calibration file at `path`, or an empty one when there is none yet.
 pub fn read_calibration(path: &Path) -> Result<CalibrationFile> {
     match std::fs::read_to_string(path) {
-        Ok(text) => {
-            CalibrationFile::from_toml(&text).map_err(|e| anyhow!("{}: {e}", path.display()))
-        }
+        Ok(text) => CalibrationFile::from_toml(&text).with_context(|| path.display().to_string()),
         Err(e) if e.kind() == io::ErrorKind::NotFound => Ok(CalibrationFile::default()),
-        Err(e) => Err(anyhow!("{}: {e}", path.display())),
+        Err(e) => Err(e).with_context(|| path.display().to_string()),
     }
 }
 
 /// Writes `file` to `path`.
 pub fn write_calibration(path: &Path, file: &CalibrationFile) -> Result<()> {
-    let text = file
-        .to_toml()
-        .map_err(|e| anyhow!("{}: {e}", path.display()))?;
-    std::fs::write(path, text).map_err(|e| anyhow!("{}: {e}", path.display()))
+    let text = file.to_toml().with_context(|| path.display().to_string())?;
+    std::fs::write(path, text).with_context(|| path.display().to_string())
 }
 
 /// `run.csv` → `run.truth.csv`, the name `bench-data run` gives a native run's truth.

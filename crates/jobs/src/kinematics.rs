@@ -1,8 +1,8 @@
 //! `odocab kinematics`: the model's answer for one drive command.
 
+use crate::error::{bail, Result};
 use crate::report::Report;
 use crate::vehicle::load_vehicle;
-use anyhow::{bail, Result};
 use odocab_model::wheel_law::linkage_steer_angles;
 use odocab_model::{motion, wheel_commands, Vehicle, WheelLaw};
 use serde::Serialize;

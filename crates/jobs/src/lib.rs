@@ -19,6 +19,8 @@
 //!   procedures' automata checked or drawn.
 //! - [`vehicle`], [`files`]: the vehicle, simulator settings and calibration files
 //!   read and checked, the files the jobs share.
+//! - [`error`]: the one error type, [`JobsError`](error::JobsError), each message its
+//!   own part and its cause the source.
 //! - [`report`]: the [`Report`] trait; [`progress`]: how a long job tells its progress.
 //!
 //! ```
@@ -44,6 +46,7 @@ pub mod allan;
 pub mod bench_data;
 pub mod calibrate;
 pub mod campaign;
+pub mod error;
 pub mod files;
 pub mod kinematics;
 pub mod procedure;

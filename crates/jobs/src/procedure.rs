@@ -1,7 +1,7 @@
 //! `odocab procedure`: the procedures' automata explored and checked, or drawn.
 
+use crate::error::{bail, Context, Result};
 use crate::report::Report;
-use anyhow::{bail, Context, Result};
 use odocab_runtime::procedure::{shipped, Automaton, Description};
 use odocab_runtime::verify::{check as check_automaton, dot, Verdict};
 use serde::Serialize;

@@ -3,7 +3,7 @@
 //! server's, `odocab_server::record_tap`), and the estimates pushed as the tap pushes
 //! them, for the offline jobs (replay, campaigns).
 
-use anyhow::{Context, Result};
+use crate::error::{Context, Result};
 use odocab_eval::registry::Setup;
 use odocab_filter::Estimator;
 use odocab_log::recording::{

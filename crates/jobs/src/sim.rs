@@ -1,11 +1,11 @@
 //! `odocab sim`: the simulated vehicle under its onboard runtime, in real time.
 
 use crate::campaign::docs::EstimatorDocs;
+use crate::error::{Context, Result};
 use crate::procedure::description;
 use crate::record::MakeTap;
 use crate::report::Report;
 use crate::vehicle::SimulatedVehicle;
-use anyhow::{Context, Result};
 use odocab_eval::calibration_drive::CalibrationDrive;
 use odocab_eval::end_error::EndError;
 use odocab_eval::metrics::Track;

@@ -2,7 +2,7 @@
 //! calibration file read and checked, and the simulated vehicle that `scenario` and `sim`
 //! share.
 
-use anyhow::{Context, Result};
+use crate::error::{Context, Result};
 use odocab_calib::CalibrationFile;
 use odocab_eval::calibration_drive::CalibrationDrive;
 use odocab_eval::calibration_drive::LabCalibration;

@@ -4,7 +4,7 @@
 //! memory), through `odocab_log::bench_csv`'s writers, whose errors are returned: a
 //! closed pipe ends the command quietly.
 
-use anyhow::{Context, Result};
+use crate::error::{Context, Result};
 use odocab_log::bench_csv::{
     BenchHeader, RateTableSample, RateTableWriter, StaticQuantity, StaticSample, StaticWriter,
 };

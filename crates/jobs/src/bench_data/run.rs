@@ -3,10 +3,10 @@
 //! the tracker's own rate) in its own file: the input of `calibrate odometry` and
 //! `replay`, made from a known vehicle.
 
+use crate::error::Result;
 use crate::files::truth_beside;
 use crate::progress::Progress;
 use crate::vehicle::{load_sim_settings, load_vehicle};
-use anyhow::Result;
 use odocab_eval::bench_run::{record_run, Tracker};
 use odocab_model::WheelLaw;
 use odocab_sim::scenario;

@@ -2,9 +2,9 @@
 //! characteristic from rate-table runs (the seed's chain, then robust fits, the linear
 //! range, nonlinearity, asymmetry and the tilt from several mounting angles).
 
+use crate::error::{bail, Context, Result};
 use crate::files::{read_calibration, write_calibration};
 use crate::report::Report;
-use anyhow::{anyhow, bail, Context, Result};
 use odocab_calib::gyro::line::Line;
 use odocab_calib::gyro::{
     characterize_with, combine, plot, rate_pairs, rate_resolution, Characteristic, RateTableFit,
@@ -56,17 +56,16 @@ fn load(arg: &str, counts_per_rev: Option<u64>) -> Result<Run> {
     let table = read_rate_table(&path)?;
     let cpr = counts_per_rev
         .or(table.header.counts_per_rev)
-        .ok_or_else(|| {
-            anyhow!(
+        .with_context(|| {
+            format!(
                 "{}: the encoder's counts per revolution are unknown: give --counts-per-rev N or a `# counts_per_rev = N` line before the header",
                 path.display()
             )
         })?;
     let pairs = rate_pairs(&table.time_s, &table.counts, &table.voltage_v, cpr as f64)
-        .map_err(|e| anyhow!("{}: {e}", path.display()))?;
+        .with_context(|| path.display().to_string())?;
     let resolution = rate_resolution(&table.time_s, cpr as f64);
-    let fit =
-        characterize_with(&pairs, resolution).map_err(|e| anyhow!("{}: {e}", path.display()))?;
+    let fit = characterize_with(&pairs, resolution).with_context(|| path.display().to_string())?;
     Ok(Run {
         angle_deg: angle.or(table.header.angle_deg),
         path,
@@ -84,7 +83,7 @@ pub fn run(args: &GyroSettings) -> Result<impl Report> {
         .collect::<Result<Vec<Run>>>()?;
     let refs: Vec<(Option<f64>, &RateTableFit)> =
         runs.iter().map(|r| (r.angle_deg, &r.fit)).collect();
-    let characteristic = combine(&refs).map_err(|e| anyhow!("{}: {e}", args.files.join(", ")))?;
+    let characteristic = combine(&refs).with_context(|| args.files.join(", "))?;
     let report = GyroReport::new(&runs, &characteristic);
     if let Some(svg_path) = &args.plot {
         let reference = &runs[characteristic.reference];

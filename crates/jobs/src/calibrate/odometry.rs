@@ -2,12 +2,12 @@
 //! (native CSV, or any CSV through a mapping) against their truth, with uncertainties,
 //! refusals, hold-out runs, UMBmark squares and before/after pictures.
 
+use crate::error::{bail, Context, Result};
 use crate::files::read_run_beside;
 use crate::files::{read_calibration, write_calibration};
 use crate::progress::Progress;
 use crate::report::Report;
 use crate::vehicle::load_vehicle;
-use anyhow::{bail, Context, Result};
 use odocab_calib::file::OdometrySection;
 use odocab_calib::odometry_fit::{
     calibrate_odometry, EndError, HoldOut, OdometryCalibration, OdometryFitSettings, RobustLoss,

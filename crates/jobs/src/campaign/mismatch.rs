@@ -3,8 +3,8 @@
 //! where its NEES test finds it overconfident or conservative.
 
 use crate::campaign::docs::{CalibrationSummary, NeesDoc, ScenarioDoc};
+use crate::error::{Context, Result};
 use crate::report::Report;
-use anyhow::{Context, Result};
 use odocab_eval::mismatch::Grid;
 use serde::Serialize;
 use std::io::{self, Write};

@@ -37,7 +37,7 @@ pub struct Campaign<'a> {
 impl Campaign<'_> {
     /// The recorder of the run with `seed`.
     pub fn observer(&self, seed: u64) -> odocab_eval::error::Result<Option<Box<dyn RunObserver>>> {
-        let invalid = |e: anyhow::Error| EvalError::Invalid(format!("{e:#}"));
+        let invalid = |e: crate::error::JobsError| EvalError::Invalid(crate::error::chain(&e));
         let sim = Simulator::new(self.vehicle, self.settings, self.flags.wheel_law, seed)?;
         let setups = setups(self.calibration, &sim)?;
         let mut config = BTreeMap::new();

@@ -4,8 +4,8 @@
 use crate::campaign::docs::{CalibrationSummary, ScenarioDoc};
 use crate::campaign::mismatch;
 use crate::campaign::plan::Campaign;
+use crate::error::Result;
 use crate::report::Report;
-use anyhow::Result;
 use odocab_eval::runner::RunResult;
 use odocab_sim::scenario;
 use serde::Serialize;

@@ -5,8 +5,8 @@
 use crate::campaign::docs::CalibrationSummary;
 use crate::campaign::plan::{Campaign, Shard};
 use crate::campaign::report::{campaign_report, CampaignReport};
+use crate::error::{bail, Context, JobsError, Result};
 use crate::report::Report;
-use anyhow::{bail, Context, Result};
 use odocab_eval::runner::RunResult;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -96,9 +96,9 @@ pub struct MergeSettings {
 fn read(path: &Path) -> Result<ShardFile> {
     let text =
         std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
-    let file: ShardFile = serde_json::from_str(&text).map_err(|e| {
-        anyhow::anyhow!(
-            "{}: not a shard file of odocab scenario --shard ({e})",
+    let file: ShardFile = serde_json::from_str(&text).with_context(|| {
+        format!(
+            "{}: not a shard file of odocab scenario --shard",
             path.display()
         )
     })?;
@@ -124,11 +124,11 @@ pub fn merge(args: &MergeSettings) -> Result<CampaignReport> {
     let mut seen: BTreeMap<usize, &Path> = BTreeMap::new();
     for (path, f) in &files {
         let differs = |what: &str| {
-            anyhow::anyhow!(
+            JobsError::Invalid(format!(
                 "{} and {} are not shards of one campaign: their {what} differ",
                 first_path.display(),
                 path.display()
-            )
+            ))
         };
         if f.software != first.software {
             return Err(differs("software versions"));
@@ -174,13 +174,13 @@ pub fn merge(args: &MergeSettings) -> Result<CampaignReport> {
                 .and_then(|s| s.get_mut(index))
                 .filter(|_| f.shard.takes(campaign.unit(run.cell, run.scenario, index)))
                 .ok_or_else(|| {
-                    anyhow::anyhow!(
+                    JobsError::Invalid(format!(
                         "{}: a run that is not its shard's (cell {}, scenario {}, seed {})",
                         path.display(),
                         run.cell,
                         run.scenario,
                         run.result.seed
-                    )
+                    ))
                 })?;
             if slot.replace(run.result).is_some() {
                 bail!("{}: a run twice", path.display());

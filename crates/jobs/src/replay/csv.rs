@@ -2,7 +2,7 @@
 //! frames the vehicle would have given (wrapping encoder counters, the steering, the
 //! gyro, the compass), its truth paired with the first frame at or after each sample.
 
-use anyhow::{bail, Context, Result};
+use crate::error::{bail, Context, Result};
 use odocab_filter::Calibration;
 use odocab_log::recording::{EstimatorSetup, Recording, RecordingHeader, TruthEntry};
 use odocab_log::run_csv::Mapping;

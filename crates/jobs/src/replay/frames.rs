@@ -14,7 +14,7 @@
 //! by (v_first − v_last)·Δt/2, which telescopes. The counts use the vehicle's nominal radius, so a calibration's radius
 //! then acts on the logged speed as its scale.
 
-use anyhow::{bail, Result};
+use crate::error::{bail, Result};
 use odocab_model::run::{RecordedRun, RunSample, WheelSignal, RUN_WHEELS};
 use odocab_model::{PositionFix, SensorFrame, Time, Vehicle};
 use std::f64::consts::TAU;

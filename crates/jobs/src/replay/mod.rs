@@ -9,10 +9,10 @@ pub mod plot;
 pub mod run;
 
 use crate::campaign::docs::EstimatorDocs;
+use crate::error::{bail, Context, JobsError, Result};
 use crate::record::RecordingDoc;
 use crate::replay::run::{replay, Input, Replayed, Reproduction};
 use crate::report::Report;
-use anyhow::{bail, Context, Result};
 use odocab_eval::registry::{Setup, NAMES, OFFLINE};
 use odocab_eval::report::summarize;
 use odocab_filter::Calibration;
@@ -106,7 +106,7 @@ pub fn run(args: &Settings) -> Result<impl Report> {
             .get(crate::replay::csv::TRACKER)
             .map(|t| crate::files::parse_offset(t))
             .transpose()
-            .map_err(|e| anyhow::anyhow!("the tracked point: {e}"))?,
+            .map_err(|e| JobsError::Invalid(format!("the tracked point: {e}")))?,
     };
     let replayed = replay(&input, recording.as_ref().map(|(sender, _)| sender))?;
     let recorded = match recording {

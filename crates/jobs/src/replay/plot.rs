@@ -2,8 +2,8 @@
 //! helper: the truth and each estimator's track as the ATE compares them (at the
 //! tracked point when there is one), each named with its ATE, and the fixes as dots.
 
+use crate::error::{bail, Context, Result};
 use crate::replay::run::Replayed;
-use anyhow::{bail, Context, Result};
 use odocab_calib::plot::{lines_and_dots_svg, ChartStyle, Series};
 use odocab_model::SensorFrame;
 use std::path::Path;

@@ -3,7 +3,7 @@
 //! instants (as the live run sampled them), and checked against the estimates the
 //! recording holds.
 
-use anyhow::Result;
+use crate::error::Result;
 use odocab_eval::end_error::EndError;
 use odocab_eval::registry::{build_all, Setup};
 use odocab_eval::runner::RunResult;
