@@ -8,6 +8,11 @@ use anyhow::{bail, Result};
 use odocab_jobs::{allan, bench_data, calibrate, campaign, kinematics, replay, sim, vehicle};
 use odocab_server::{FoxgloveSettings, ServerSettings};
 
+/// The command line as typed, for a recording's header (its `source`).
+fn command_line() -> String {
+    std::env::args().collect::<Vec<_>>().join(" ")
+}
+
 /// The simulated vehicle's flags.
 pub fn simulated_vehicle(a: &args::vehicle::SimulatedVehicle) -> vehicle::SimulatedVehicle {
     vehicle::SimulatedVehicle {
@@ -33,6 +38,7 @@ pub fn scenario(a: &args::scenario::Args) -> Result<campaign::Settings> {
         mismatch: a.mismatch.clone(),
         // clap requires --shard and --out together.
         shard: a.shard.zip(a.out.clone()),
+        command_line: command_line(),
     })
 }
 
@@ -56,6 +62,7 @@ pub fn replay(a: &args::replay::Args) -> replay::Settings {
         plot: a.plot.clone(),
         record: a.record.clone(),
         salvage: a.salvage,
+        command_line: command_line(),
     }
 }
 
@@ -202,6 +209,7 @@ pub fn sim(a: &args::sim::Args) -> Result<Sim> {
         record_estimates_hz: a.record_estimates_hz,
         grip: odocab_runtime::grip::parse_limit(&a.lateral_accel_limit)
             .map_err(|e| anyhow::anyhow!("--lateral-accel-limit {e}"))?,
+        command_line: command_line(),
     };
     if a.headless {
         if a.foxglove.is_some() {

@@ -17,11 +17,12 @@ use odocab_runtime::Tap;
 use std::collections::BTreeMap;
 use std::path::Path;
 
-/// The header of a recording of `setups` on `vehicle`.
+/// The header of a recording of `setups` on `vehicle`, asked for by `command_line`.
 pub fn header(
     vehicle: &Vehicle,
     setups: &[Setup],
     config: BTreeMap<String, String>,
+    command_line: &str,
 ) -> Result<RecordingHeader> {
     // The offline estimators' estimates come late: a recording leaves them out.
     let estimators = setups
@@ -38,7 +39,7 @@ pub fn header(
         .collect::<Result<Vec<_>>>()?;
     Ok(RecordingHeader {
         software: format!("odocab {}", env!("CARGO_PKG_VERSION")),
-        source: std::env::args().collect::<Vec<_>>().join(" "),
+        source: command_line.to_string(),
         vehicle: vehicle.clone(),
         estimators,
         config,
@@ -56,10 +57,14 @@ pub fn sim_config(args: &crate::sim::Settings) -> Result<BTreeMap<String, String
 }
 
 /// The header of a replay's recording: the source's, with the setups replayed.
-pub fn replay_header(source: &RecordingHeader, setups: &[Setup]) -> Result<RecordingHeader> {
+pub fn replay_header(
+    source: &RecordingHeader,
+    setups: &[Setup],
+    command_line: &str,
+) -> Result<RecordingHeader> {
     let mut config = source.config.clone();
     config.insert("replayed_from".into(), source.source.clone());
-    header(&source.vehicle, setups, config)
+    header(&source.vehicle, setups, config, command_line)
 }
 
 /// Creates the recording at `path`.
@@ -90,7 +95,7 @@ pub fn attach(
         .with_context(|| {
             format!("--record-estimates-hz {hz}: expected 10, 25, 50, 100, 250 or 500")
         })?;
-    let header = header(vehicle, setups, sim_config(args)?)?;
+    let header = header(vehicle, setups, sim_config(args)?, &args.command_line)?;
     let (sender, handle) = start(path, &header)?;
     let sender = if args.lockstep {
         sender.lossless()

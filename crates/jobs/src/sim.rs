@@ -51,6 +51,8 @@ pub struct Settings {
     pub record_estimates_hz: u32,
     /// The grip limit every command is held to (`None`: off).
     pub grip: Option<odocab_runtime::grip::GripLimit>,
+    /// The command line that asked for the job, kept as a recording's source.
+    pub command_line: String,
 }
 
 /// What both modes start from: the simulated vehicle, the estimators' calibration, the

@@ -53,6 +53,8 @@ pub struct Settings {
     /// scenario by scenario, seed by seed, is I mod N; I from 0) and write their raw
     /// results to the file, for `odocab merge` (docs/campaigns.md).
     pub shard: Option<(Shard, std::path::PathBuf)>,
+    /// The command line that asked for the job, kept as a recording's source.
+    pub command_line: String,
 }
 
 /// What a campaign gives: its report, or a shard's file written.
@@ -238,6 +240,7 @@ fn run_scenario(
         .map(|dir| crate::campaign::record::Campaign {
             dir,
             scenario: s.name,
+            command_line: &args.command_line,
             vehicle,
             settings,
             calibration,

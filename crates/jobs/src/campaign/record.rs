@@ -21,6 +21,8 @@ pub struct Campaign<'a> {
     pub dir: &'a Path,
     /// The scenario's name.
     pub scenario: &'static str,
+    /// The command line, each recording's source.
+    pub command_line: &'a str,
     /// The vehicle as designed.
     pub vehicle: &'a Vehicle,
     /// The simulator's settings.
@@ -53,7 +55,8 @@ impl Campaign<'_> {
             std::fs::create_dir_all(&dir)
                 .map_err(|e| EvalError::Invalid(format!("--record: {}: {e}", dir.display())))?;
         }
-        let header = crate::record::header(self.vehicle, &setups, config).map_err(invalid)?;
+        let header = crate::record::header(self.vehicle, &setups, config, self.command_line)
+            .map_err(invalid)?;
         let path = dir.join(format!("{}-{seed}.mcap", self.scenario));
         let (sender, handle) =
             crate::record::start(&path.to_string_lossy(), &header).map_err(invalid)?;

@@ -53,6 +53,8 @@ pub struct Settings {
     pub record: Option<String>,
     /// Replay what a damaged recording holds before the damage.
     pub salvage: bool,
+    /// The command line that asked for the job, kept as a recording's source.
+    pub command_line: String,
 }
 
 /// Runs the command.
@@ -86,7 +88,7 @@ pub fn run(args: &Settings) -> Result<impl Report> {
     };
     let (mut setups, slots, compare) = choose(args, &source)?;
     crate::replay::csv::adapt(&source.header.config, &mut setups)?;
-    let header = crate::record::replay_header(&source.header, &setups)?;
+    let header = crate::record::replay_header(&source.header, &setups, &args.command_line)?;
     let recording = match &args.record {
         // Not paced by a clock: the recorder is waited for, never dropped from.
         Some(path) => crate::record::start(path, &header).map(|(s, h)| Some((s.lossless(), h)))?,
