@@ -49,8 +49,13 @@ pub fn run(args: &Settings, dashboard: Dashboard, prepared: Prepared) -> Result<
         index,
         est,
     )?;
-    let recording =
-        odocab_jobs::record::attach(args, &vehicle, &setups, &mut runtime, crate::record_tap)?;
+    let recording = odocab_jobs::sim::attach_recording(
+        args,
+        &vehicle,
+        &setups,
+        &mut runtime,
+        crate::record_tap,
+    )?;
     let link = VehicleLink {
         station,
         telemetry: reader,

@@ -403,4 +403,23 @@ mod tests {
             Verdict::Overconfident
         );
     }
+
+    #[test]
+    fn nan_is_written_as_null_and_read_back() {
+        let short = RunMetrics {
+            ate_m: 0.1,
+            ate_aligned_m: 0.05,
+            rpe_pct: f64::NAN,
+            rpe_deg: f64::NAN,
+            nees: None,
+        };
+        let text = serde_json::to_string(&short).expect("serializes");
+        assert!(text.contains("\"rpe_pct\":null"), "{text}");
+        let back: RunMetrics = serde_json::from_str(&text).expect("parses");
+        assert!(back.rpe_pct.is_nan() && back.rpe_deg.is_nan());
+        assert_eq!(
+            (back.ate_m, back.ate_aligned_m, back.nees),
+            (0.1, 0.05, None)
+        );
+    }
 }

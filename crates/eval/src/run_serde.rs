@@ -71,38 +71,3 @@ pub mod named {
             .collect()
     }
 }
-
-#[cfg(test)]
-mod tests {
-    use crate::metrics::RunMetrics;
-
-    #[test]
-    fn nan_is_written_as_null_and_read_back() {
-        let short = RunMetrics {
-            ate_m: 0.1,
-            ate_aligned_m: 0.05,
-            rpe_pct: f64::NAN,
-            rpe_deg: f64::NAN,
-            nees: None,
-        };
-        let text = serde_json::to_string(&short).expect("serializes");
-        assert!(text.contains("\"rpe_pct\":null"), "{text}");
-        let back: RunMetrics = serde_json::from_str(&text).expect("parses");
-        assert!(back.rpe_pct.is_nan() && back.rpe_deg.is_nan());
-        assert_eq!(
-            (back.ate_m, back.ate_aligned_m, back.nees),
-            (0.1, 0.05, None)
-        );
-    }
-
-    #[test]
-    fn an_unknown_estimator_is_refused() {
-        let text = r#"{"seed":1,"distance_m":1.0,"duration_s":1.0,"truth_end":[0,0,0],
-            "end_errors":[["kalman",{"x_m":0,"y_m":0,"theta_rad":0}]],"metrics":[]}"#;
-        let e = serde_json::from_str::<crate::runner::RunResult>(text).expect_err("unknown");
-        assert!(
-            e.to_string().contains("unknown estimator \"kalman\""),
-            "{e}"
-        );
-    }
-}

@@ -267,3 +267,17 @@ impl Experiment<'_> {
         Ok(results)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn an_unknown_estimator_is_refused() {
+        let text = r#"{"seed":1,"distance_m":1.0,"duration_s":1.0,"truth_end":[0,0,0],
+            "end_errors":[["kalman",{"x_m":0,"y_m":0,"theta_rad":0}]],"metrics":[]}"#;
+        let e = serde_json::from_str::<super::RunResult>(text).expect_err("unknown");
+        assert!(
+            e.to_string().contains("unknown estimator \"kalman\""),
+            "{e}"
+        );
+    }
+}

@@ -7,6 +7,10 @@ use odocab_model::geometry::VehicleParams;
 use odocab_model::{GyroCalibration, PerWheel, Pose2, Vehicle};
 use serde::{Deserialize, Serialize};
 
+/// The rate at which the estimators sample the gyro, Hz (the seed's 1/500 s): turns an
+/// angle random walk N (rad/√s) into one sample's σ = N·√f.
+pub const GYRO_SAMPLE_HZ: f64 = 500.0;
+
 /// An estimator's calibration.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Calibration {

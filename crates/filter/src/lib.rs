@@ -45,12 +45,9 @@ pub mod odometry;
 pub mod seed_ekf;
 pub mod smoother;
 
-/// The rate at which the estimators sample the gyro, Hz (the seed's 1/500 s): turns an
-/// angle random walk N (rad/√s) into one sample's σ = N·√f.
-pub const GYRO_SAMPLE_HZ: f64 = 500.0;
-
 pub use calibration::{
     with_wheel_radii, Calibration, FixPrior, GyroNoise, OdometryNoise, StartPrior, SteerCalibration,
+    GYRO_SAMPLE_HZ,
 };
 pub use ekf::{joseph, Ekf, Failure, UpdateCounts, UpdateOutcome};
 pub use ekf_smoother::EkfSmoother;

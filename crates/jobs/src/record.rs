@@ -46,16 +46,6 @@ pub fn header(
     })
 }
 
-/// The configuration a `sim` recording keeps beside the estimators' setups.
-pub fn sim_config(args: &crate::sim::Settings) -> Result<BTreeMap<String, String>> {
-    let mut config = BTreeMap::new();
-    config.insert("command".into(), "sim".into());
-    config.insert("seed".into(), args.seed.to_string());
-    config.insert("procedure".into(), args.procedure.clone());
-    crate::vehicle::describe(&args.vehicle, &mut config)?;
-    Ok(config)
-}
-
 /// The header of a replay's recording: the source's, with the setups replayed.
 pub fn replay_header(
     source: &RecordingHeader,
@@ -76,36 +66,6 @@ pub fn start(path: &str, header: &RecordingHeader) -> Result<(RecordSender, Reco
 /// A runtime's recording tap on `sender`, recording the estimates every `ticks` ticks
 /// (`None` when it cannot).
 pub type MakeTap = fn(RecordSender, u64) -> Option<Box<dyn Tap<SimBackend>>>;
-
-/// With `--record`, the recording started and its tap (of `make_tap`) set on `runtime`.
-pub fn attach(
-    args: &crate::sim::Settings,
-    vehicle: &Vehicle,
-    setups: &[Setup],
-    runtime: &mut odocab_runtime::Runtime<SimBackend>,
-    make_tap: MakeTap,
-) -> Result<Option<RecordingHandle>> {
-    let Some(path) = &args.record else {
-        return Ok(None);
-    };
-    let hz = args.record_estimates_hz;
-    let every = [10, 25, 50, 100, 250, 500]
-        .contains(&hz)
-        .then_some(u64::from(500 / hz.max(1)))
-        .with_context(|| {
-            format!("--record-estimates-hz {hz}: expected 10, 25, 50, 100, 250 or 500")
-        })?;
-    let header = header(vehicle, setups, sim_config(args)?, &args.command_line)?;
-    let (sender, handle) = start(path, &header)?;
-    let sender = if args.lockstep {
-        sender.lossless()
-    } else {
-        sender
-    };
-    let tap = make_tap(sender, every).context("the estimates' rate")?;
-    runtime.set_tap(tap);
-    Ok(Some(handle))
-}
 
 /// What was recorded, for a report.
 #[derive(serde::Serialize)]

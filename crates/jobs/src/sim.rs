@@ -9,10 +9,12 @@ use crate::vehicle::SimulatedVehicle;
 use odocab_eval::calibration_drive::CalibrationDrive;
 use odocab_eval::end_error::EndError;
 use odocab_eval::metrics::Track;
-use odocab_eval::registry::{build_all, setups};
+use odocab_eval::registry::{build_all, setups, Setup};
 use odocab_eval::report::summarize;
 use odocab_eval::runner::RunResult;
 use odocab_filter::Calibration;
+use odocab_log::recording::RecordingHandle;
+use odocab_model::Vehicle;
 use odocab_runtime::{
     enter_realtime, Catalogue, Clock, Event, Executor, ExecutorSettings, LockstepClock, Pace,
     Runtime, RuntimeSettings, SimBackend, WallClock,
@@ -136,7 +138,7 @@ pub fn headless(args: &Settings, prepared: Prepared, tap: MakeTap) -> Result<Hea
     };
     let (mut runtime, station, _reader) =
         Runtime::simulated(sim, pace, runtime_settings, catalogue, index, est)?;
-    let recording = crate::record::attach(args, &vehicle, &setups, &mut runtime, tap)?;
+    let recording = attach_recording(args, &vehicle, &setups, &mut runtime, tap)?;
     let realtime = (!args.lockstep).then(|| enter_realtime(50));
     let last_tick = (duration / runtime_settings.period.as_secs_f64()).ceil() as u64;
     let samples = (last_tick / 50 + 2) as usize;
@@ -364,4 +366,44 @@ fn load_faults(args: &Settings) -> Result<FaultSchedule> {
     let specs = FaultSchedule::from_specs(args.fault.iter().map(String::as_str))?;
     faults.extend_from_slice(specs.faults());
     Ok(FaultSchedule::new(faults)?)
+}
+
+/// The configuration a `sim` recording keeps beside the estimators' setups.
+pub fn sim_config(args: &Settings) -> Result<BTreeMap<String, String>> {
+    let mut config = BTreeMap::new();
+    config.insert("command".into(), "sim".into());
+    config.insert("seed".into(), args.seed.to_string());
+    config.insert("procedure".into(), args.procedure.clone());
+    crate::vehicle::describe(&args.vehicle, &mut config)?;
+    Ok(config)
+}
+
+/// With `--record`, the recording started and its tap (of `make_tap`) set on `runtime`.
+pub fn attach_recording(
+    args: &Settings,
+    vehicle: &Vehicle,
+    setups: &[Setup],
+    runtime: &mut odocab_runtime::Runtime<SimBackend>,
+    make_tap: MakeTap,
+) -> Result<Option<RecordingHandle>> {
+    let Some(path) = &args.record else {
+        return Ok(None);
+    };
+    let hz = args.record_estimates_hz;
+    let every = [10, 25, 50, 100, 250, 500]
+        .contains(&hz)
+        .then_some(u64::from(500 / hz.max(1)))
+        .with_context(|| {
+            format!("--record-estimates-hz {hz}: expected 10, 25, 50, 100, 250 or 500")
+        })?;
+    let header = crate::record::header(vehicle, setups, sim_config(args)?, &args.command_line)?;
+    let (sender, handle) = crate::record::start(path, &header)?;
+    let sender = if args.lockstep {
+        sender.lossless()
+    } else {
+        sender
+    };
+    let tap = make_tap(sender, every).context("the estimates' rate")?;
+    runtime.set_tap(tap);
+    Ok(Some(handle))
 }

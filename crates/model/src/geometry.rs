@@ -236,7 +236,7 @@ impl VehicleParams {
 /// A checked vehicle: every value is physically possible, so the kinematics never
 /// divides by zero inside the steering range (at a front-driven tricycle's 90°, where R
 /// stands still, only what is per metre of R has no value:
-/// [`rear_path_curvature`](crate::kinematics::rear_path_curvature)).
+/// the curvature of R's path, `kinematics::rear_path_curvature`).
 /// Serialized as its [`VehicleParams`], and checked again when read (a recording
 /// keeps the vehicle its estimators were given).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -471,7 +471,9 @@ impl Vehicle {
         let Some(steered_half_track) = front.into_iter().chain(rear).reduce(f64::max) else {
             return Ok(());
         };
-        let centre = crate::kinematics::rotation_centre(self, self.max_steer_rad);
+        let (df, dr) = self.axle_angles(self.max_steer_rad);
+        let centre =
+            crate::axle_motion::motion_from_axle_angles(self.wheelbase_m(), 1.0, df, dr).centre;
         match centre {
             Some((_, cy)) if cy.abs() <= steered_half_track => Err(config_error(
                 "max_steer_deg",

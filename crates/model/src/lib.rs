@@ -4,8 +4,9 @@
 //!
 //! - [`geometry`]: a checked [`Vehicle`] (four-wheel steering with rear ratio k, the
 //!   front-steered car, the tricycle) and its wheels; [`config`] reads one from TOML.
-//! - [`kinematics`]: the rigid-body model of seed §3: v_R, θ̇, turning radii, centre of
-//!   rotation.
+//! - [`kinematics`]: the rigid-body model of seed §3 for a vehicle's command: v_R, θ̇,
+//!   turning radii, centre of rotation; [`axle_motion`], its leaf: the motion from two
+//!   axle angles, which the vehicle's own checks use too.
 //! - [`wheel_law`]: the four-wheel speed law of seed §4 (and the uniform law it
 //!   replaced), the ideal and the linkage's steering angle of every wheel.
 //! - [`odometry`]: the seed's rear-encoder odometry, a least-squares odometry over every
@@ -19,6 +20,7 @@
 //! R the middle of the rear axle, F of the front axle; φ > 0 turns left.
 //! Derivations: `docs/kinematics.md`.
 
+pub mod axle_motion;
 pub mod config;
 pub mod encoder;
 pub mod error;

@@ -7,7 +7,7 @@
 //! MCAP record every time: a tenth of a second in columns compresses to a few bytes a
 //! frame (`docs/formats.md`, "Recordings").
 
-use super::{CommandEntry, EstimateEntry, StatsEntry, TruthEntry};
+use super::entries::{CommandEntry, EstimateEntry, StatsEntry, TruthEntry};
 use odocab_model::WheelId;
 use odocab_model::{ActuatorCommand, DriveCommand, Pose2, PositionFix, SensorFrame, Time, Vehicle};
 use serde::{Deserialize, Serialize};

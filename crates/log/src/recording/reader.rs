@@ -3,12 +3,13 @@
 //! CRC checked by the `mcap` crate, our messages decoded, Foxglove's views skipped
 //! (they are derived from the rest).
 
-use super::messages::{self, topics};
-use super::{
-    CommandEntry, EstimateEntry, EstimatorSetup, LogLevel, Recording, RecordingHeader, StatsEntry,
+use super::entries::{
+    CommandEntry, EstimateEntry, EstimatorSetup, Recording, RecordingHeader, StatsEntry,
     TruthEntry, FORMAT_VERSION,
 };
+use super::messages::{self, topics};
 use crate::error::{LogError, Result};
+use crate::foxglove_msgs::LogLevel;
 use mcap::records::Record;
 use odocab_model::{Pose2, SensorFrame, Time, Vehicle};
 use std::collections::{BTreeMap, HashMap};

@@ -2,8 +2,8 @@
 //! thread that encodes each entry (our JSON, or Foxglove's protobuf schemas for the
 //! views) into an MCAP file, one compressed chunk per second of log time.
 
+use super::entries::{Entry, EstimateEntry, RecordingHeader, FORMAT_VERSION};
 use super::messages::{self, topics};
-use super::{Entry, EstimateEntry, RecordingHeader, FORMAT_VERSION};
 use crate::error::{LogError, Result};
 use crate::foxglove_msgs::{self, VEHICLE_FRAME, WORLD_FRAME};
 use foxglove::Encode;

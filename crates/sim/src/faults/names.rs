@@ -1,7 +1,7 @@
 //! The kinds' names and parameters, shared by the two readers (TOML entries and
 //! command-line specs), and the checks of their values.
 
-use super::{FaultKind, Rail};
+use super::kind::{FaultKind, Rail};
 use odocab_model::{Duration, Time, WheelId};
 
 /// A kind without its parameter: what specs and TOML name.
