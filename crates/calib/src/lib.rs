@@ -18,8 +18,23 @@
 //!   nonlinearity, asymmetry and the mounting tilt; [`allan`]: the overlapping Allan
 //!   deviation of a static recording and its noise figures (`docs/gyro.md`).
 //!
+//! - [`file`]: the calibration file (TOML, one section per sensor), read, written and
+//!   applied to a `Calibration`; [`error`]: the one error type.
+//!
 //! The derivations, with this code's symbols, are in `docs/estimation.md` ("Odometry
 //! calibration", "Odometry calibration from recorded runs").
+//!
+//! ```
+//! use odocab_calib::{umbmark, Direction, UmbmarkReturn};
+//!
+//! // UMBmark (Borenstein): 4 m squares both ways, every return exactly home: the
+//! // odometry has no systematic error, the wheels' ratio and the track are as told.
+//! let home = |direction| UmbmarkReturn { direction, error_m: [0.0, 0.0] };
+//! let u = umbmark(4.0, 0.65, &[home(Direction::Cw), home(Direction::Ccw)])?;
+//! assert_eq!(u.e_max_syst_m, 0.0);
+//! assert!((u.e_d - 1.0).abs() < 1e-12 && (u.e_b - 1.0).abs() < 1e-12);
+//! # Ok::<(), odocab_calib::CalibError>(())
+//! ```
 
 pub mod allan;
 pub mod error;

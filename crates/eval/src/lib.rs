@@ -20,7 +20,37 @@
 //!   instants, a delayed estimator's (`ekf-smoother`) matched when it settles them.
 //! - [`stats`] and [`report`]: medians and 95th percentiles over runs.
 //! - [`mismatch`]: grids of simulated vehicles that differ from what the estimators
-//!   were told, for mismatch campaigns.
+//!   were told, for mismatch campaigns; [`pooled`]: the NEES test pooled over the
+//!   scenarios of a cell.
+//! - [`run_serde`]: a run's result written to a shard file and read back exactly;
+//!   [`error`]: the one error type.
+//!
+//! ```
+//! use odocab_eval::runner::Experiment;
+//! use odocab_filter::Calibration;
+//! use odocab_model::{Vehicle, WheelLaw};
+//! use odocab_sim::{scenario, SimSettings};
+//!
+//! // One run of `straight50` on a quiet simulator, the estimators told the nominal Cycab.
+//! let cycab = Vehicle::cycab();
+//! let settings = SimSettings::quiet();
+//! let nominal = Calibration::nominal(&cycab);
+//! let experiment = Experiment {
+//!     vehicle: &cycab,
+//!     calibration: &nominal,
+//!     settings: &settings,
+//!     law: WheelLaw::Separate,
+//!     scenario: scenario("straight50")?,
+//! };
+//! let result = experiment.run(&experiment.script()?, 1)?;
+//! // 50 m driven, and every registered estimator measured at the end.
+//! assert!((result.distance_m - 50.0).abs() < 1.0, "{}", result.distance_m);
+//! assert_eq!(result.end_errors.len(), result.metrics.len());
+//! let (name, odometry) = &result.end_errors[0];
+//! assert_eq!(*name, "odometry");
+//! assert!(odometry.x_m.abs() < 1.0 && odometry.y_m.abs() < 1.0, "{odometry:?}");
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 pub mod bench_run;
 pub mod calibration_drive;

@@ -27,6 +27,35 @@
 //! - [`measurement`]: the [`Measurement`] trait (h, H, R, its own angle-wrapping
 //!   innovation, its gate) and [`LinearMeasurement`].
 //! - [`gate`]: the chi-square Mahalanobis [`Gate`] and chi-square quantiles.
+//!
+//! ```
+//! use odocab_filter::{Estimator, OdometryEstimator};
+//! use odocab_model::{DriveCommand, Pose2, SensorFrame, Time, Vehicle, WheelId};
+//!
+//! // The seed's odometry on the Cycab: both rear encoders count 10 per 2 ms frame,
+//! // the steering straight.
+//! let cycab = Vehicle::cycab();
+//! let mut odometry = OdometryEstimator::new(&cycab, Pose2::default())?;
+//! let frame = |k: u64| SensorFrame {
+//!     time: Time::from_nanos(k as i64 * 2_000_000),
+//!     encoders: cycab.per_wheel(|w| w.has_encoder.then_some(1000 + 10 * k)),
+//!     steer_rad: 0.0,
+//!     gyro_v: 2.5,
+//!     compass_rad: None,
+//!     battery_v: 48.0,
+//!     fix: None,
+//! };
+//! for k in 0..=50 {
+//!     odometry.update(&frame(k), &DriveCommand::default())?;
+//! }
+//! // 500 counts of each rear wheel, straight ahead: x is their travel, y stays 0.
+//! let rear = cycab.wheel(WheelId::RearLeft).expect("a rear wheel");
+//! let travel = 500.0 * cycab.encoder().rad_per_count() * rear.radius_m;
+//! let pose = odometry.estimate().pose;
+//! assert!((pose.x - travel).abs() < 1e-9, "{} against {travel}", pose.x);
+//! assert!(pose.y.abs() < 1e-12 && pose.theta.abs() < 1e-12);
+//! # Ok::<(), odocab_filter::FilterError>(())
+//! ```
 
 pub mod calibration;
 pub mod ekf;
@@ -46,8 +75,8 @@ pub mod seed_ekf;
 pub mod smoother;
 
 pub use calibration::{
-    with_wheel_radii, Calibration, FixPrior, GyroNoise, OdometryNoise, StartPrior, SteerCalibration,
-    GYRO_SAMPLE_HZ,
+    with_wheel_radii, Calibration, FixPrior, GyroNoise, OdometryNoise, StartPrior,
+    SteerCalibration, GYRO_SAMPLE_HZ,
 };
 pub use ekf::{joseph, Ekf, Failure, UpdateCounts, UpdateOutcome};
 pub use ekf_smoother::EkfSmoother;

@@ -14,6 +14,29 @@
 //! - [`tum`]: planar trajectories in the TUM format, for evo (`evo_ape tum`).
 //!
 //! Formats, with examples: `docs/formats.md`.
+//!
+//! ```
+//! use odocab_log::bench_csv::{
+//!     read_rate_table_from, write_rate_table, BenchHeader, RateTableSample,
+//! };
+//! use std::path::Path;
+//!
+//! // A rate-table run whose 16-bit encoder counter wraps, written and read back.
+//! let header = BenchHeader { counter_bits: Some(16), ..BenchHeader::default() };
+//! let samples: Vec<RateTableSample> = (0..4u64)
+//!     .map(|i| RateTableSample {
+//!         time_s: i as f64 * 0.002,
+//!         encoder_count: (65_530 + 5 * i) % 65_536,
+//!         voltage_v: 2.5,
+//!     })
+//!     .collect();
+//! let mut file = Vec::new();
+//! write_rate_table(&mut file, &header, &samples)?;
+//! let run = read_rate_table_from(file.as_slice(), Path::new("table.csv"))?;
+//! assert_eq!(run.counts, [0, 5, 10, 15]); // unwrapped across 65 535 → 0
+//! assert_eq!(run.header, header);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 pub mod bench_csv;
 pub mod error;

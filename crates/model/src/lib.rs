@@ -15,10 +15,27 @@
 //! - [`sensors`]: the sensor frame, the drive and actuator commands and the gyro
 //!   characteristic.
 //! - [`time`] and [`pose`]: time as a value, planar poses and twists.
+//! - [`run`]: a recorded run in memory (what the log reader gives and the calibrations
+//!   read); [`slip`]: where R really goes in a steady turn on slipping tyres;
+//!   [`error`]: the one error type.
 //!
 //! Conventions: world x, y in m, θ counter-clockwise in rad; body x forward, y left;
 //! R the middle of the rear axle, F of the front axle; φ > 0 turns left.
 //! Derivations: `docs/kinematics.md`.
+//!
+//! ```
+//! use odocab_model::{motion, Vehicle};
+//!
+//! // The Cycab (four-wheel steering, rear ratio k) at v_F = 1.5 m/s, steering 0.2 rad left.
+//! let cycab = Vehicle::cycab();
+//! let (v_f, phi) = (1.5, 0.2);
+//! let m = motion(&cycab, v_f, phi);
+//! // Seed §3: θ̇ = v_F sin(φ + kφ) / (l_w cos kφ), and R moves along −kφ.
+//! let (l, k) = (cycab.wheelbase_m(), cycab.rear_steer_ratio());
+//! let yaw = v_f * (phi + k * phi).sin() / (l * (k * phi).cos());
+//! assert!(m.twist.omega > 0.0 && (m.twist.omega - yaw).abs() < 1e-12);
+//! assert!((m.twist.vy.atan2(m.twist.vx) + k * phi).abs() < 1e-12);
+//! ```
 
 pub mod axle_motion;
 pub mod config;

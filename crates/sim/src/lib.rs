@@ -30,6 +30,25 @@
 //! Everything random follows from a run's seed through [`rng`]: the same seed gives a
 //! bit-identical run. Time is a value; nothing reads a clock, nothing allocates per step.
 //! Physics and calibration: `docs/simulator.md`.
+//!
+//! ```
+//! use odocab_model::{DriveCommand, Time, Vehicle, WheelLaw};
+//! use odocab_sim::{SimSettings, Simulator};
+//!
+//! // The Cycab asked for 1 m/s straight ahead for 2 s (1000 frames at 500 Hz).
+//! let cycab = Vehicle::cycab();
+//! let mut sim = Simulator::new(&cycab, &SimSettings::quiet(), WheelLaw::Separate, 7)?;
+//! let go = DriveCommand { front_speed_m_s: 1.0, steer_rad: 0.0 };
+//! let start = sim.truth();
+//! for _ in 0..1000 {
+//!     sim.step(&go);
+//! }
+//! let truth = sim.truth();
+//! assert_eq!(truth.time - start.time, odocab_model::Duration::from_millis(2000));
+//! // The servos take time to reach the speed: less than 2 m, but well on the way.
+//! assert!(truth.path_length_m > 1.0 && truth.path_length_m < 2.0, "{}", truth.path_length_m);
+//! # Ok::<(), odocab_sim::SimError>(())
+//! ```
 
 pub mod battery;
 pub mod bench;
