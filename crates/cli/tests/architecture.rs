@@ -180,10 +180,13 @@ fn code_paths(line: &str) -> Vec<String> {
     paths
 }
 
-/// The paths one file names, each with the module it is named from (an inline
-/// `mod tests { … }` is a module of its own: its `super` is the file's), and whether it
-/// is a `pub use` (a re-export).
-fn named_paths(text: &str, own: &[String]) -> Vec<(Vec<String>, String, bool)> {
+/// A path a file names: the module it is named from (an inline `mod tests { … }` is a
+/// module of its own: its `super` is the file's), the path, and whether it is a
+/// `pub use` (a re-export).
+type NamedPath = (Vec<String>, String, bool);
+
+/// The paths one file names.
+fn named_paths(text: &str, own: &[String]) -> Vec<NamedPath> {
     let mut named = Vec::new();
     let mut inline: Vec<(String, i64)> = Vec::new();
     let mut depth = 0i64;
@@ -278,7 +281,7 @@ fn resolve(
 /// defines it, as a reader following it would go.
 fn file_edges(src: &Path) -> BTreeMap<PathBuf, BTreeSet<PathBuf>> {
     let modules = modules(src);
-    let named: BTreeMap<&String, Vec<(Vec<String>, String, bool)>> = modules
+    let named: BTreeMap<&String, Vec<NamedPath>> = modules
         .iter()
         .map(|(module, file)| {
             let text = std::fs::read_to_string(file).expect("a source file");
@@ -319,10 +322,6 @@ fn file_edges(src: &Path) -> BTreeMap<PathBuf, BTreeSet<PathBuf>> {
             let mut after = next.1.clone();
             after.extend(rest.iter().skip(1).cloned());
             (module, rest) = (next.0.clone(), after);
-            if let Some(n) = rest.last() {
-                // `a::b::Item` re-exported as `Item`: the item's own module.
-                let _ = n;
-            }
         }
         module
     };
