@@ -1,7 +1,7 @@
 //! `--record FILE.mcap`: the recording's header (the estimators' setups, the
-//! configuration in use), started with the runtime's tap (the binary passes the
-//! server's, `odocab_server::record_tap`), and the estimates pushed as the tap pushes
-//! them, for the offline jobs (replay, campaigns).
+//! configuration in use) and its start, the type of the runtime's tap (the binary
+//! passes the server's, `odocab_server::record_tap`; `sim` attaches it), and the
+//! estimates pushed as the tap pushes them, for the offline jobs (replay, campaigns).
 
 use crate::error::{Context, Result};
 use odocab_eval::registry::Setup;
