@@ -5,7 +5,6 @@
 
 use anyhow::Result;
 use odocab_jobs::report::{write, ErasedReport};
-use std::error::Error;
 use std::io::{self, Write};
 
 /// Writes `report` on stdout: one JSON document with `json`, else the table.
@@ -38,26 +37,9 @@ pub fn is_broken_pipe(error: &anyhow::Error) -> bool {
     })
 }
 
-/// The error and its causes on one line, `a: b: c`, each printed once (every library
-/// message says only its own part; a multi-line message is joined).
-pub fn chain(error: &(dyn Error + 'static)) -> String {
-    let mut parts = Vec::new();
-    let mut cause = Some(error);
-    while let Some(e) = cause {
-        let text = e.to_string();
-        let line = text
-            .lines()
-            .map(str::trim)
-            .filter(|l| !l.is_empty())
-            .collect::<Vec<_>>()
-            .join(" ");
-        if !line.is_empty() {
-            parts.push(line);
-        }
-        cause = e.source();
-    }
-    parts.join(": ")
-}
+// The error and its causes on one line (the jobs' helper, which the Python module
+// shares).
+pub use odocab_jobs::report::chain;
 
 #[cfg(test)]
 mod tests {

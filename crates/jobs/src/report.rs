@@ -3,6 +3,7 @@
 //! writes it ([`write`]) on stdout, its one writer.
 
 use serde::Serialize;
+use std::error::Error;
 use std::io::{self, Write};
 
 /// A job's result.
@@ -44,4 +45,26 @@ pub fn ordered_map<K: Serialize, V: Serialize, S: serde::Serializer>(
     serializer: S,
 ) -> Result<S::Ok, S::Error> {
     serializer.collect_map(pairs.iter().map(|(k, v)| (k, v)))
+}
+
+/// The error and its causes on one line, `a: b: c`, each printed once (every library
+/// message says only its own part; a multi-line message is joined): how the binary and
+/// the Python module report a job's error.
+pub fn chain(error: &(dyn Error + 'static)) -> String {
+    let mut parts = Vec::new();
+    let mut cause = Some(error);
+    while let Some(e) = cause {
+        let text = e.to_string();
+        let line = text
+            .lines()
+            .map(str::trim)
+            .filter(|l| !l.is_empty())
+            .collect::<Vec<_>>()
+            .join(" ");
+        if !line.is_empty() {
+            parts.push(line);
+        }
+        cause = e.source();
+    }
+    parts.join(": ")
 }

@@ -1,6 +1,6 @@
 //! The flags of `odocab calibrate gyro|odometry`.
 
-use odocab_calib::odometry_fit::{OdometryFitSettings, RobustLoss};
+use odocab_calib::odometry_fit::RobustLoss;
 use std::path::PathBuf;
 
 /// Arguments of `odocab calibrate`.
@@ -113,12 +113,4 @@ pub struct OdometryArgs {
     pub write_calibration: Option<PathBuf>,
 }
 
-pub fn parse_loss(text: &str) -> Result<RobustLoss, String> {
-    let default = OdometryFitSettings::default().loss;
-    match text {
-        "huber" => Ok(default),
-        "cauchy" => Ok(RobustLoss::Cauchy { c: 2.385 }),
-        "none" => Ok(RobustLoss::None),
-        _ => Err(format!("{text:?}: expected huber, cauchy or none")),
-    }
-}
+pub use odocab_jobs::calibrate::odometry::parse_loss;

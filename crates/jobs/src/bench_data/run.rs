@@ -8,6 +8,7 @@ use crate::progress::Progress;
 use crate::vehicle::{load_sim_settings, load_vehicle};
 use anyhow::Result;
 use odocab_eval::bench_run::{record_run, Tracker};
+use odocab_model::run::RecordedRun;
 use odocab_model::WheelLaw;
 use odocab_sim::scenario;
 use std::path::PathBuf;
@@ -43,6 +44,26 @@ pub struct RunSettings {
 
 /// Simulates the run and writes its files; what was written, in one line.
 pub fn run(args: &RunSettings, progress: &dyn Progress) -> Result<String> {
+    progress.spin("simulating");
+    let run = simulate(args)?;
+    progress.done();
+    let truth = args
+        .truth
+        .clone()
+        .unwrap_or_else(|| truth_beside(&args.out));
+    odocab_log::run_csv::write_run(&args.out, Some(&truth), &run)?;
+    Ok(format!(
+        "{}: {} samples of {}; truth: {} ({} samples)",
+        args.out.display(),
+        run.samples.len(),
+        run.source,
+        truth.display(),
+        run.truth.len()
+    ))
+}
+
+/// The run `args` describe, simulated and held in memory (`out` and `truth` unused).
+pub fn simulate(args: &RunSettings) -> Result<RecordedRun> {
     let vehicle = load_vehicle(args.config.as_deref())?;
     let settings = load_sim_settings(args.sim_config.as_deref())?;
     let tracker = Tracker {
@@ -53,21 +74,12 @@ pub fn run(args: &RunSettings, progress: &dyn Progress) -> Result<String> {
         clock_offset_s: 0.0,
     };
     let s = scenario(&args.scenario)?;
-    progress.spin("simulating");
-    let run = record_run(&vehicle, &settings, args.wheel_law, s, args.seed, &tracker)?;
-    progress.done();
-    let truth = args
-        .truth
-        .clone()
-        .unwrap_or_else(|| truth_beside(&args.out));
-    odocab_log::run_csv::write_run(&args.out, Some(&truth), &run)?;
-    Ok(format!(
-        "{}: {} samples of {} seed {}; truth: {} ({} samples)",
-        args.out.display(),
-        run.samples.len(),
-        s.name,
+    Ok(record_run(
+        &vehicle,
+        &settings,
+        args.wheel_law,
+        s,
         args.seed,
-        truth.display(),
-        run.truth.len()
-    ))
+        &tracker,
+    )?)
 }

@@ -67,6 +67,17 @@ pub struct OdometrySettings {
     pub write_calibration: Option<PathBuf>,
 }
 
+/// `--loss`: huber (the fit's default), cauchy or none.
+pub fn parse_loss(text: &str) -> Result<RobustLoss, String> {
+    let default = OdometryFitSettings::default().loss;
+    match text {
+        "huber" => Ok(default),
+        "cauchy" => Ok(RobustLoss::Cauchy { c: 2.385 }),
+        "none" => Ok(RobustLoss::None),
+        _ => Err(format!("{text:?}: expected huber, cauchy or none")),
+    }
+}
+
 /// A steering encoder's start when no gain is given: the readings' median taken as
 /// straight ahead and their 98th percentile of |reading − median| as the vehicle's
 /// steering limit. The fit's global stage searches 0.15 to 6.7 times the gain, both signs.

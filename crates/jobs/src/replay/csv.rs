@@ -41,18 +41,37 @@ pub fn load(
     let vehicle = crate::vehicle::load_vehicle(config)?;
     let mapping = mapping.map(Mapping::from_file).transpose()?;
     let run = crate::files::read_run_beside(path, mapping.as_ref(), &vehicle)?;
-    let vehicle = run.signals.vehicle_as_read(&vehicle);
-    let frames = crate::replay::frames::frames(&run, &vehicle)
-        .with_context(|| path.display().to_string())?;
-    let unavailable = unavailable(&run, &vehicle);
+    from_run(
+        &run,
+        &vehicle,
+        mapping.as_ref(),
+        tracker,
+        calibrated,
+        &path.display().to_string(),
+    )
+}
+
+/// A run already read (or simulated: `odocab_eval::bench_run::record_run`) as a
+/// recording to replay, as [`load`] makes one of a file; `source` names it in messages.
+pub fn from_run(
+    run: &RecordedRun,
+    vehicle: &Vehicle,
+    mapping: Option<&Mapping>,
+    tracker: Option<[f64; 2]>,
+    calibrated: Option<([f64; 2], f64)>,
+    source: &str,
+) -> Result<Recording> {
+    let vehicle = run.signals.vehicle_as_read(vehicle);
+    let frames =
+        crate::replay::frames::frames(run, &vehicle).with_context(|| source.to_string())?;
+    let unavailable = unavailable(run, &vehicle);
     if unavailable.len() == DEFAULT.len() {
         let why: Vec<String> = unavailable
             .iter()
             .map(|(n, why)| format!("{n}: {why}"))
             .collect();
         bail!(
-            "{}: no estimator can run on this log ({})",
-            path.display(),
+            "{source}: no estimator can run on this log ({})",
             why.join("; ")
         );
     }
@@ -72,7 +91,6 @@ pub fn load(
         (None, Some(pose)) => pose,
         (None, None) => (
             mapping
-                .as_ref()
                 .and_then(Mapping::truth_point_m)
                 .unwrap_or([0.0, 0.0]),
             0.0,
@@ -81,7 +99,7 @@ pub fn load(
     if point != [0.0, 0.0] && !run.truth_has_heading {
         config.insert(TRACKER.into(), format!("{},{}", point[0], point[1]));
     }
-    let truth = match truth_of_r(&run, mapping.as_ref(), point, yaw) {
+    let truth = match truth_of_r(run, mapping, point, yaw) {
         Ok(t) => pair(&t, &frames),
         Err(why) => {
             config.insert("truth".into(), why);
@@ -113,7 +131,7 @@ pub fn load(
     Ok(Recording {
         header: RecordingHeader {
             software: "a CSV run".into(),
-            source: path.display().to_string(),
+            source: source.to_string(),
             vehicle,
             estimators: DEFAULT
                 .iter()

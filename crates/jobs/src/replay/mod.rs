@@ -4,6 +4,7 @@
 //! the report says how many it compared.
 
 pub mod csv;
+pub mod estimates;
 pub mod frames;
 pub mod plot;
 pub mod run;
@@ -84,7 +85,8 @@ pub fn run(args: &Settings) -> Result<impl Report> {
         };
         read_recording(&args.file, mode)?
     };
-    let (mut setups, slots, compare) = choose(args, &source)?;
+    let (mut setups, slots, compare) =
+        choose(&args.estimators, args.calibration.as_deref(), &source)?;
     crate::replay::csv::adapt(&source.header.config, &mut setups)?;
     let header = crate::record::replay_header(&source.header, &setups)?;
     let recording = match &args.record {
@@ -127,11 +129,28 @@ pub fn run(args: &Settings) -> Result<impl Report> {
     Ok(report)
 }
 
+/// The setups of `estimators` (none: the recording's and the offline ones) on
+/// `source`, given the calibration file `calibration` or what the recording says, adapted
+/// to a CSV run's signals: what `odocab replay` builds.
+pub fn setups(
+    estimators: &[String],
+    calibration: Option<&str>,
+    source: &Recording,
+) -> Result<Vec<Setup>> {
+    let (mut setups, _, _) = choose(estimators, calibration, source)?;
+    crate::replay::csv::adapt(&source.header.config, &mut setups)?;
+    Ok(setups)
+}
+
 /// The estimators to replay, the recorded slot each reproduces, and whether the
 /// recorded estimates are to be compared (not when the calibration is replaced).
-fn choose(args: &Settings, source: &Recording) -> Result<(Vec<Setup>, Vec<Option<u8>>, bool)> {
+fn choose(
+    estimators: &[String],
+    calibration: Option<&str>,
+    source: &Recording,
+) -> Result<(Vec<Setup>, Vec<Option<u8>>, bool)> {
     let vehicle = &source.header.vehicle;
-    let replaced = match &args.calibration {
+    let replaced = match calibration {
         Some(path) => Some(crate::vehicle::load_calibration(path, vehicle)?),
         None => None,
     };
@@ -156,7 +175,7 @@ fn choose(args: &Settings, source: &Recording) -> Result<(Vec<Setup>, Vec<Option
             ))
         })
         .collect::<Result<_>>()?;
-    let names: Vec<String> = if args.estimators.is_empty() {
+    let names: Vec<String> = if estimators.is_empty() {
         // Replay is offline: the smoother too, on ekf's setup.
         let mut names: Vec<String> = recorded.iter().map(|(s, _)| s.name.to_string()).collect();
         for offline in OFFLINE {
@@ -166,10 +185,10 @@ fn choose(args: &Settings, source: &Recording) -> Result<(Vec<Setup>, Vec<Option
         }
         names
     } else {
-        args.estimators.clone()
+        estimators.to_vec()
     };
     let mut names = names;
-    if args.estimators.is_empty() {
+    if estimators.is_empty() {
         names.retain(|n| unavailable(source, n).is_none());
     }
     // What an estimator the recording lacks is given: the recorded `ekf`'s calibration

@@ -1,0 +1,49 @@
+"""odocab for Python: localization and calibration for car-like vehicles.
+
+The functions are odocab's commands (``simulate``, ``read_run``, ``estimate``,
+``calibrate_odometry``, ``scenario``, ``merge``...) and metrics (``ate``, ``rpe``,
+``nees``), run by the same Rust code as the ``odocab`` binary. Arrays are numpy;
+tables are dicts of arrays (``pandas.DataFrame(run.frames)`` takes one as it is).
+Errors raise ``ValueError`` or ``OSError`` with the command's one-line message.
+Long calls release the GIL.
+"""
+
+from ._odocab import (
+    ESTIMATORS,
+    Run,
+    Vehicle,
+    __version__,
+    allan,
+    ate,
+    calibrate_gyro,
+    calibrate_odometry,
+    estimate,
+    merge,
+    nees,
+    read_recording,
+    read_run,
+    rpe,
+    scenario,
+    simulate,
+)
+from .cluster import scenario_on_dask
+
+__all__ = [
+    "ESTIMATORS",
+    "Run",
+    "Vehicle",
+    "__version__",
+    "allan",
+    "ate",
+    "calibrate_gyro",
+    "calibrate_odometry",
+    "estimate",
+    "merge",
+    "nees",
+    "read_recording",
+    "read_run",
+    "rpe",
+    "scenario",
+    "scenario_on_dask",
+    "simulate",
+]
