@@ -2,9 +2,8 @@
 # The Python module's check: the wheel built once with maturin (the dev profile, in the
 # workspace's target dir, so `cargo test`'s compiled dependencies are reused), installed
 # into a venv, then pytest on python/tests: the API on the simulator, bad input, ate
-# against evo's APE and the FilterPy EKF against odocab.estimate in process, a campaign's
-# shards on a Dask LocalCluster. The venv is the evo check's (evo, numpy and scipy
-# installed once; $ODOCAB_PY_VENV to choose another). Prints one `test result:` line
+# against evo's APE in process, a campaign's shards on a Dask LocalCluster. The venv is
+# the evo check's (evo, numpy and scipy installed once; $ODOCAB_PY_VENV for another). Prints one `test result:` line
 # with pytest's counts, the wheel's build time and pytest's on stderr.
 #
 #   bash scripts/python/check.sh [PYTEST ARGS...]
