@@ -3,8 +3,9 @@
 # workspace's target dir, so `cargo test`'s compiled dependencies are reused), installed
 # into a venv, then pytest on python/tests: the API on the simulator, bad input, ate
 # against evo's APE in process, a campaign's shards on a Dask LocalCluster. The venv is
-# the evo check's (evo, numpy and scipy installed once; $ODOCAB_PY_VENV for another). Prints one `test result:` line
-# with pytest's counts, the wheel's build time and pytest's on stderr.
+# the evo check's (evo, numpy and scipy installed once; $ODOCAB_PY_VENV for another).
+# Prints one `test result:` line with pytest's counts; the wheel's build time and
+# pytest's on stderr.
 #
 #   bash scripts/python/check.sh [PYTEST ARGS...]
 set -euo pipefail
