@@ -62,17 +62,8 @@ pub struct RunSettings {
 /// Simulates the run and writes its files; what was written, in one line.
 pub fn run(args: &RunSettings, progress: &dyn Progress) -> Result<String> {
     let vehicle = load_vehicle(args.config.as_deref())?;
-    let settings = load_sim_settings(args.sim_config.as_deref())?;
-    let tracker = Tracker {
-        offset_m: args.tracker_offset,
-        rate_hz: args.tracker_hz,
-        sigma_m: args.tracker_sigma,
-        heading: args.truth_heading,
-        clock_offset_s: 0.0,
-    };
-    let s = scenario(&args.scenario)?;
     progress.spin("simulating");
-    let run = record_run(&vehicle, &settings, args.wheel_law, s, args.seed, &tracker)?;
+    let run = simulate_on(&vehicle, args)?;
     progress.done();
     let truth = args
         .truth
@@ -90,14 +81,39 @@ pub fn run(args: &RunSettings, progress: &dyn Progress) -> Result<String> {
         }
     };
     Ok(format!(
-        "{}: {} samples of {} seed {}; truth: {} ({} samples){also}",
+        "{}: {} samples of {}; truth: {} ({} samples){also}",
         args.out.display(),
         run.samples.len(),
-        s.name,
-        args.seed,
+        run.source,
         truth.display(),
         run.truth.len()
     ))
+}
+
+/// The run `args` describe, simulated and held in memory (`out`, `truth` and `format`
+/// unused).
+pub fn simulate(args: &RunSettings) -> Result<RecordedRun> {
+    simulate_on(&load_vehicle(args.config.as_deref())?, args)
+}
+
+fn simulate_on(vehicle: &Vehicle, args: &RunSettings) -> Result<RecordedRun> {
+    let settings = load_sim_settings(args.sim_config.as_deref())?;
+    let tracker = Tracker {
+        offset_m: args.tracker_offset,
+        rate_hz: args.tracker_hz,
+        sigma_m: args.tracker_sigma,
+        heading: args.truth_heading,
+        clock_offset_s: 0.0,
+    };
+    let s = scenario(&args.scenario)?;
+    Ok(record_run(
+        vehicle,
+        &settings,
+        args.wheel_law,
+        s,
+        args.seed,
+        &tracker,
+    )?)
 }
 
 /// `run.log` → `run.can.toml` (and `run.dbc`), the CAN mapping `bench-data run` writes
