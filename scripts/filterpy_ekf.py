@@ -1,4 +1,4 @@
-"""The `ekf` filter model of odocab (crates/filter/src/gyro_ekf) written with FilterPy,
+"""The `ekf` filter model of odocab (crates/filter/src/ekf) written with FilterPy,
 run on the frames that `filterpy_input` wrote. Prints steps per second and the final
 state. Used by scripts/filterpy-compare.sh; not part of the product."""
 
@@ -68,7 +68,7 @@ def slide(k, wheels, trig, beta, vx, omega):
 
 
 class StillNoise:
-    """The gyro's samples at standstill, pooled over the stops (gyro_ekf's StillNoise):
+    """The gyro's samples at standstill, pooled over the stops (ekf's StillNoise):
     their variance about each stop's own mean is the gyro's white noise."""
 
     def __init__(self):

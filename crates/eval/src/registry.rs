@@ -8,7 +8,7 @@
 
 use crate::error::{EvalError, Result};
 use odocab_filter::{
-    with_wheel_radii, Calibration, EkfSmoother, Estimator, FixPrior, GyroEkf, ModelEkf,
+    with_wheel_radii, Calibration, Ekf, EkfSmoother, Estimator, FixPrior, ModelEkf,
     OdometryEstimator, SeedEkf, StartPrior,
 };
 use odocab_model::{Pose2, Vehicle};
@@ -116,8 +116,8 @@ pub fn build(name: &str, calibration: &Calibration, start: Pose2) -> Result<Box<
         "odometry" => Box::new(OdometryEstimator::calibrated(calibration, start)?),
         "seed-ekf" => Box::new(SeedEkf::new(calibration, start)?),
         "model-ekf" => Box::new(ModelEkf::new(calibration, start)?),
-        "ekf" => Box::new(GyroEkf::new(calibration, start)?),
-        "ekf-oracle" => Box::new(GyroEkf::new(calibration, start)?.named("ekf-oracle")),
+        "ekf" => Box::new(Ekf::new(calibration, start)?),
+        "ekf-oracle" => Box::new(Ekf::new(calibration, start)?.named("ekf-oracle")),
         "ekf-smoother" => Box::new(EkfSmoother::new(calibration, start)?),
         other => {
             return Err(EvalError::Invalid(format!(

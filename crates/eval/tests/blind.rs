@@ -9,7 +9,7 @@ use odocab_calib::CalibrationFile;
 use odocab_eval::calibration_drive::GyroBench;
 use odocab_eval::metrics::{nees, NEES_TOLERANCE};
 use odocab_filter::{
-    chi_square_quantile, Calibration, EkfDiagnostics, EkfSettings, Estimator, GyroEkf, StartPrior,
+    chi_square_quantile, Calibration, Ekf, EkfDiagnostics, EkfSettings, Estimator, StartPrior,
 };
 use odocab_model::{Vehicle, WheelLaw};
 use odocab_sim::{scenario, SimConfig, SimSettings, Simulator, ALIGN_S};
@@ -53,8 +53,7 @@ fn run(seed: u64, ekf_settings: EkfSettings) -> (f64, f64, EkfDiagnostics) {
         .and_then(|s| s.script_aligned(&vehicle, ALIGN_S))
         .expect("script");
     let mut sim = Simulator::new(&vehicle, &settings(), WheelLaw::Separate, seed).expect("sim");
-    let mut ekf =
-        GyroEkf::with_settings(calibration(), sim.truth().pose, ekf_settings).expect("ekf");
+    let mut ekf = Ekf::with_settings(calibration(), sim.truth().pose, ekf_settings).expect("ekf");
     let inside = chi_square_quantile(2, 0.95).expect("quantile");
     let frames = (script.duration_s() / sim.period().as_secs_f64()).ceil() as u64;
     let (mut sum, mut covered, mut n) = (0.0, 0u32, 0u32);

@@ -11,8 +11,8 @@ use odocab_eval::report::summarize;
 use odocab_eval::report::EstimatorSummary;
 use odocab_eval::report::Summary;
 use odocab_eval::runner::Experiment;
-use odocab_filter::gyro_ekf::GYRO_SCALE;
-use odocab_filter::{Calibration, EkfSettings, GyroEkf, StartPrior};
+use odocab_filter::ekf::GYRO_SCALE;
+use odocab_filter::{Calibration, Ekf, EkfSettings, StartPrior};
 use odocab_model::{Vehicle, WheelLaw};
 use odocab_sim::Simulator;
 use odocab_sim::{scenario, SimSettings, SCENARIOS};
@@ -253,14 +253,14 @@ fn ekf_smoother_halves_ekfs_rpe_and_lowers_its_aligned_ate() {
 
 /// `ekf` on `script` with the lab's calibration on the simulator `settings`, from a
 /// surveyed start, to the script's end.
-fn ekf_after(settings: &SimSettings, script: &odocab_sim::Script, seed: u64) -> GyroEkf {
+fn ekf_after(settings: &SimSettings, script: &odocab_sim::Script, seed: u64) -> Ekf {
     use odocab_filter::Estimator;
     let vehicle = Vehicle::cycab();
     let settings = settings.clone().with_surveyed_start();
     let mut sim = Simulator::new(&vehicle, &settings, WheelLaw::Separate, seed).expect("sim");
     let mut told = calibration().clone();
     told.start = StartPrior::SURVEYED;
-    let mut ekf = GyroEkf::new(&told, sim.truth().pose).expect("ekf");
+    let mut ekf = Ekf::new(&told, sim.truth().pose).expect("ekf");
     let mut command = odocab_model::DriveCommand::default();
     ekf.update(sim.frame(), &command).expect("frame");
     let frames = (script.duration_s() / sim.period().as_secs_f64()).ceil() as usize;

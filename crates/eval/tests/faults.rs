@@ -6,7 +6,7 @@ use odocab_calib::CalibrationFile;
 use odocab_eval::calibration_drive::GyroBench;
 use odocab_eval::metrics::nees;
 use odocab_filter::{
-    chi_square_quantile, Calibration, Estimator, GyroEkf, OdometryEstimator, StartPrior,
+    chi_square_quantile, Calibration, Ekf, Estimator, OdometryEstimator, StartPrior,
 };
 use odocab_model::{wrap_angle, Pose2, Vehicle, WheelLaw};
 use odocab_sim::{
@@ -50,7 +50,7 @@ fn calibration() -> &'static Calibration {
 
 /// What one run gives.
 struct Outcome {
-    ekf: GyroEkf,
+    ekf: Ekf,
     /// `ekf`'s NEES at the end.
     nees: f64,
     /// `ekf`'s end position error, m.
@@ -73,7 +73,7 @@ fn run(script: &Script, seed: u64, specs: &[&str]) -> Outcome {
     let schedule = FaultSchedule::from_specs(specs.iter().copied()).expect("schedule");
     sim.set_faults(schedule).expect("faults fit the cycab");
     let start = sim.truth().pose;
-    let mut ekf = GyroEkf::new(calibration(), start).expect("ekf");
+    let mut ekf = Ekf::new(calibration(), start).expect("ekf");
     let mut odometry = OdometryEstimator::new(&vehicle, start).expect("odometry");
     let mut command = script.command_at(sim.frame().time);
     ekf.update(sim.frame(), &command).expect("frame");

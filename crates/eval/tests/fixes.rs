@@ -8,7 +8,7 @@ use odocab_eval::calibration_drive::CalibrationDrive;
 use odocab_eval::metrics::NeesSummary;
 use odocab_eval::metrics::Track;
 use odocab_eval::runner::Experiment;
-use odocab_filter::{Calibration, Estimator, GyroEkf, OdometryEstimator};
+use odocab_filter::{Calibration, Ekf, Estimator, OdometryEstimator};
 use odocab_model::{DriveCommand, Pose2, Vehicle, WheelLaw};
 use odocab_sim::{every_scenario, scenario, Scenario, SimSettings, Simulator, ALIGN_S};
 use std::sync::OnceLock;
@@ -67,7 +67,7 @@ fn fix_run(s: &Scenario, seed: u64) -> FixRun {
     let script = s.script_aligned(&vehicle, ALIGN_S).expect("script");
     let mut sim = Simulator::new(&vehicle, &settings, WheelLaw::Separate, seed).expect("sim");
     let start = sim.nominal_start();
-    let mut ekf = GyroEkf::new(calibration(), start).expect("ekf");
+    let mut ekf = Ekf::new(calibration(), start).expect("ekf");
     let mut odometry = OdometryEstimator::calibrated(calibration(), start).expect("odometry");
     let frames = (script.duration_s() / sim.period().as_secs_f64()).ceil() as u64;
     let mut track = Track::with_capacity((frames / 50 + 2) as usize);

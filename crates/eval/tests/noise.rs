@@ -5,7 +5,7 @@
 use odocab_eval::calibration_drive::CalibrationDrive;
 use odocab_eval::metrics::Track;
 use odocab_eval::metrics::{NeesSummary, Verdict};
-use odocab_filter::{Calibration, EkfSettings, Estimator, GyroEkf, NoiseLearning};
+use odocab_filter::{Calibration, Ekf, EkfSettings, Estimator, NoiseLearning};
 use odocab_model::{Vehicle, WheelLaw};
 use odocab_sim::{scenario, Scenario, SimSettings, Simulator, ALIGN_S};
 use std::sync::OnceLock;
@@ -65,7 +65,7 @@ fn run(
         ..EkfSettings::calibrated(calibration())
     };
     let start = sim.nominal_start();
-    let mut ekf = GyroEkf::with_settings(calibration(), start, ekf_settings).expect("ekf");
+    let mut ekf = Ekf::with_settings(calibration(), start, ekf_settings).expect("ekf");
     let mut command = script.command_at(sim.frame().time);
     ekf.update(sim.frame(), &command).expect("frame");
     let frames = (script.duration_s() / sim.period().as_secs_f64()).ceil() as u64;

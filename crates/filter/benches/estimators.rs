@@ -14,8 +14,8 @@ use common::{drive, lap, with_compass, Drive};
 use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::{SMatrix, SVector};
 use odocab_filter::{
-    Calibration, Ekf, EkfSettings, EkfSmoother, Estimator, Gate, Gaussian, GyroEkf, Linearized,
-    NoiseLearning, OdometryEstimator,
+    Calibration, Ekf, EkfSettings, EkfSmoother, Estimator, ExtendedKalman, Gate, Gaussian,
+    Linearized, NoiseLearning, OdometryEstimator,
 };
 use odocab_model::{Pose2, Vehicle};
 use std::hint::black_box;
@@ -34,7 +34,7 @@ fn core_step(c: &mut Criterion) {
     let Ok(start) = Gaussian::new(SVector::zeros(), SMatrix::identity() * 1e-4) else {
         return;
     };
-    let mut ekf = Ekf::new(start);
+    let mut ekf = ExtendedKalman::new(start);
     let mut k = 0u32;
     c.bench_function("ekf core step (8 states: predict + scalar update)", |b| {
         b.iter(|| {
@@ -83,7 +83,7 @@ fn frame_step(c: &mut Criterion) {
     let cycab = Vehicle::cycab();
     let d = drive(&cycab, &lap(2.0), 0.003, None);
     let cal = Calibration::nominal(&cycab);
-    let make_ekf = || GyroEkf::new(&cal, Pose2::default()).unwrap_or_else(|_| unreachable!());
+    let make_ekf = || Ekf::new(&cal, Pose2::default()).unwrap_or_else(|_| unreachable!());
     let make_odo =
         || OdometryEstimator::new(&cycab, Pose2::default()).unwrap_or_else(|_| unreachable!());
     c.bench_function("ekf frame (encoders, odometry, predict, updates)", |b| {
@@ -107,8 +107,7 @@ fn frame_step(c: &mut Criterion) {
             ..EkfSettings::default()
         };
         let make = || {
-            GyroEkf::with_settings(&cal, Pose2::default(), settings)
-                .unwrap_or_else(|_| unreachable!())
+            Ekf::with_settings(&cal, Pose2::default(), settings).unwrap_or_else(|_| unreachable!())
         };
         c.bench_function(name, |b| {
             b.iter_custom(|iters| replay_frames(&make, &with_readings, iters))
@@ -136,7 +135,7 @@ fn hour_replay(c: &mut Criterion) {
     group.measurement_time(Duration::from_secs(20));
     group.bench_function("ekf", |b| {
         b.iter(|| {
-            let mut e = GyroEkf::new(&cal, Pose2::default()).unwrap_or_else(|_| unreachable!());
+            let mut e = Ekf::new(&cal, Pose2::default()).unwrap_or_else(|_| unreachable!());
             for (f, c) in d.frames.iter().zip(&d.commands) {
                 let _ = black_box(e.update(f, c));
             }

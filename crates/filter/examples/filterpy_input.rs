@@ -14,7 +14,7 @@
 mod common;
 
 use common::{drive, lap};
-use odocab_filter::{chi_square_quantile, Calibration, EkfSettings, Estimator, GyroEkf};
+use odocab_filter::{chi_square_quantile, Calibration, Ekf, EkfSettings, Estimator};
 use odocab_model::encoder::EncoderCounter;
 use odocab_model::{Pose2, SteerGeometry, Vehicle, WheelOdometry};
 use std::fmt::Write as _;
@@ -136,7 +136,7 @@ fn main() -> Result<(), Error> {
     let start = Instant::now();
     let mut last = None;
     while reps == 0 || start.elapsed().as_secs_f64() < 1.0 {
-        let mut e = GyroEkf::new(&cal, Pose2::default())?;
+        let mut e = Ekf::new(&cal, Pose2::default())?;
         for (f, c) in d.frames.iter().zip(&d.commands) {
             e.update(f, c)?;
         }

@@ -4,9 +4,9 @@
 //! [`DEFAULT_LAG_S`] to twice that late.
 
 use crate::calibration::Calibration;
+use crate::ekf::{Ekf, STATES, THETA};
 use crate::error::FilterError;
 use crate::estimator::{Estimate, Estimator};
-use crate::gyro_ekf::{GyroEkf, STATES, THETA};
 use crate::smoother::{FixedLag, Stage};
 use odocab_model::{DriveCommand, Pose2, SensorFrame};
 
@@ -18,18 +18,18 @@ pub const DEFAULT_LAG_S: f64 = 30.0;
 /// `ekf` with a fixed-lag smoother behind it.
 #[derive(Clone, Debug)]
 pub struct EkfSmoother {
-    filter: GyroEkf,
+    filter: Ekf,
     smoother: FixedLag<STATES, 3>,
 }
 
 impl EkfSmoother {
-    /// `ekf` as [`GyroEkf::new`] builds it, smoothed over [`DEFAULT_LAG_S`].
+    /// `ekf` as [`Ekf::new`] builds it, smoothed over [`DEFAULT_LAG_S`].
     pub fn new(calibration: &Calibration, start: Pose2) -> Result<EkfSmoother, FilterError> {
-        EkfSmoother::with_lag(GyroEkf::new(calibration, start)?, DEFAULT_LAG_S)
+        EkfSmoother::with_lag(Ekf::new(calibration, start)?, DEFAULT_LAG_S)
     }
 
     /// `filter` smoothed over `lag_s` seconds (non-negative and finite).
-    pub fn with_lag(filter: GyroEkf, lag_s: f64) -> Result<EkfSmoother, FilterError> {
+    pub fn with_lag(filter: Ekf, lag_s: f64) -> Result<EkfSmoother, FilterError> {
         if !(lag_s.is_finite() && lag_s >= 0.0) {
             return Err(FilterError::InvalidSetting {
                 what: "the smoother's lag (s)",
@@ -46,7 +46,7 @@ impl EkfSmoother {
     }
 
     /// The forward filter (its diagnostics: the fixes it took and refused).
-    pub fn filter(&self) -> &GyroEkf {
+    pub fn filter(&self) -> &Ekf {
         &self.filter
     }
 

@@ -11,7 +11,7 @@
 //!   included: the gyro corrects a rate that nothing couples to the heading.
 //! - [`model_ekf`]: `model-ekf`, the seed's second design: kinematic-model prediction
 //!   from the commands, odometry as the measurement.
-//! - [`gyro_ekf`]: `ekf`, the project's best online estimator: heading propagated with
+//! - [`ekf`]: `ekf`, the project's best online estimator: heading propagated with
 //!   the gyro, bias, odometry scale and yaw bias in the state, standstill detection,
 //!   gyro saturation and dropout handled, gated odometry, optional compass.
 //! - [`ekf_smoother`]: `ekf-smoother`, `ekf` smoothed backward over a fixed lag
@@ -21,7 +21,7 @@
 //! The EKF core the filters are built on (equations in `docs/estimation.md`):
 //!
 //! - [`gaussian`]: [`Gaussian`], the belief (x, P) as one `Copy` value.
-//! - [`ekf`]: [`Ekf`], predict with f(x, u), F, Q; Joseph-form update returning an
+//! - [`kalman`]: [`ExtendedKalman`], predict with f(x, u), F, Q; Joseph-form update returning an
 //!   [`UpdateOutcome`]; per-filter [`UpdateCounts`]. Sizes are const generics; no
 //!   allocation per step.
 //! - [`measurement`]: the [`Measurement`] trait (h, H, R, its own angle-wrapping
@@ -65,8 +65,8 @@ pub mod estimator;
 pub mod gate;
 pub mod gaussian;
 pub mod gyro_datasheet;
-pub mod gyro_ekf;
 mod input;
+pub mod kalman;
 pub mod linearized;
 pub mod measurement;
 pub mod model_ekf;
@@ -78,14 +78,14 @@ pub use calibration::{
     with_wheel_radii, Calibration, FixPrior, GyroNoise, OdometryNoise, StartPrior,
     SteerCalibration, GYRO_SAMPLE_HZ,
 };
-pub use ekf::{joseph, Ekf, Failure, UpdateCounts, UpdateOutcome};
+pub use ekf::{Ekf, EkfDiagnostics, EkfSettings, NoiseLearning, Prediction};
 pub use ekf_smoother::EkfSmoother;
 pub use error::FilterError;
 pub use estimator::{Estimate, Estimator, FixGateCounts};
 pub use gate::{chi_square_cdf, chi_square_quantile, Gate};
 pub use gaussian::Gaussian;
 pub use gyro_datasheet::{GyroDatasheet, SEED_GYRO_DATASHEET};
-pub use gyro_ekf::{EkfDiagnostics, EkfSettings, GyroEkf, NoiseLearning, Prediction};
+pub use kalman::{joseph, ExtendedKalman, Failure, UpdateCounts, UpdateOutcome};
 pub use linearized::Linearized;
 pub use measurement::{wrapped_difference, LinearMeasurement, Measurement};
 pub use model_ekf::{ModelEkf, ModelNoise};

@@ -15,12 +15,12 @@
 //! P + σ_e²·s·sᵀ (consider covariance analysis).
 
 use crate::calibration::Calibration;
-use crate::ekf::Ekf;
 use crate::error::FilterError;
 use crate::estimator::{Estimate, Estimator};
 use crate::gate::Gate;
 use crate::gaussian::Gaussian;
 use crate::input::{elapsed, quantization_variances, WheelReader};
+use crate::kalman::ExtendedKalman;
 use crate::linearized::Linearized;
 use nalgebra::{Matrix2, Matrix2x5, SMatrix, Vector2, Vector3, Vector5};
 use odocab_model::odometry::{integrate, jacobians};
@@ -79,7 +79,7 @@ pub struct ModelEkf {
     quantization: (f64, f64),
     gate: Gate,
     time: Option<Time>,
-    filter: Ekf<5>,
+    filter: ExtendedKalman<5>,
     /// ∂(x, y, θ)/∂e: how the pose would move with odometry's yaw scale error.
     yaw_scale_sensitivity: Vector3<f64>,
 }
@@ -109,7 +109,7 @@ impl ModelEkf {
             noise,
             vehicle,
             time: None,
-            filter: Ekf::new(Gaussian::new(x0, p0)?),
+            filter: ExtendedKalman::new(Gaussian::new(x0, p0)?),
             yaw_scale_sensitivity: Vector3::zeros(),
         })
     }
@@ -120,7 +120,7 @@ impl ModelEkf {
     }
 
     /// The filter's update counts (accepted, gated…) so far.
-    pub fn counts(&self) -> crate::ekf::UpdateCounts {
+    pub fn counts(&self) -> crate::kalman::UpdateCounts {
         self.filter.counts()
     }
 

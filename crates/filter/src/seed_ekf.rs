@@ -9,11 +9,11 @@
 //! is the odometry's, bit for bit. That is the flaw the digest names.
 
 use crate::calibration::Calibration;
-use crate::ekf::Ekf;
 use crate::error::FilterError;
 use crate::estimator::{Estimate, Estimator};
 use crate::gaussian::Gaussian;
 use crate::input::{elapsed, RearReader};
+use crate::kalman::ExtendedKalman;
 use crate::measurement::LinearMeasurement;
 use nalgebra::{Matrix1, Matrix1x4, Matrix4, Vector1, Vector4};
 use odocab_model::odometry::{integrate, jacobians};
@@ -55,7 +55,7 @@ pub struct SeedEkf {
     gyro: GyroCalibration,
     noise: SeedNoise,
     time: Option<Time>,
-    filter: Ekf<4>,
+    filter: ExtendedKalman<4>,
     rate: LinearMeasurement<4, 1>,
 }
 
@@ -101,7 +101,7 @@ impl SeedEkf {
             gyro: calibration.gyro,
             noise,
             time: None,
-            filter: Ekf::new(Gaussian::new(x0, p0)?),
+            filter: ExtendedKalman::new(Gaussian::new(x0, p0)?),
             rate,
         })
     }

@@ -5,14 +5,12 @@
 mod common;
 
 use common::{drive, straight, with_compass, Drive};
-use odocab_filter::{
-    Calibration, EkfSettings, EkfSmoother, Estimate, Estimator, FilterError, GyroEkf,
-};
+use odocab_filter::{Calibration, Ekf, EkfSettings, EkfSmoother, Estimate, Estimator, FilterError};
 use odocab_model::{Pose2, Vehicle};
 
 /// A straight 20 s drive with a compass reading every 0.1 s, and `ekf` started 3° off
 /// (told 5°) with a compass it trusts (bias prior 0.5°).
-fn compass_drive() -> (Drive, GyroEkf) {
+fn compass_drive() -> (Drive, Ekf) {
     let cycab = Vehicle::cycab();
     let mut d = drive(&cycab, &straight(1.5, 20.0), 0.0, None);
     with_compass(&mut d, 50);
@@ -24,13 +22,13 @@ fn compass_drive() -> (Drive, GyroEkf) {
         ..EkfSettings::default()
     };
     let start = Pose2::new(0.0, 0.0, -3f64.to_radians());
-    let ekf = GyroEkf::with_settings(&cal, start, settings).expect("valid");
+    let ekf = Ekf::with_settings(&cal, start, settings).expect("valid");
     (d, ekf)
 }
 
 /// Feeds every frame; returns the filter's estimate after each and the smoother's
 /// settled estimates, with the number of frames in when each was settled.
-fn run(d: &Drive, ekf: &GyroEkf, lag_s: f64) -> (Vec<Estimate>, Vec<(usize, Estimate)>) {
+fn run(d: &Drive, ekf: &Ekf, lag_s: f64) -> (Vec<Estimate>, Vec<(usize, Estimate)>) {
     let mut filter = ekf.clone();
     let mut smoother = EkfSmoother::with_lag(ekf.clone(), lag_s).expect("valid lag");
     assert!(smoother.is_delayed() && !filter.is_delayed());

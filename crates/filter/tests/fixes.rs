@@ -6,7 +6,7 @@ mod common;
 
 use common::{drive, lap, seg, Drive};
 use odocab_filter::{
-    Calibration, EkfDiagnostics, EkfSettings, EkfSmoother, Estimator, FixPrior, GyroEkf, StartPrior,
+    Calibration, Ekf, EkfDiagnostics, EkfSettings, EkfSmoother, Estimator, FixPrior, StartPrior,
 };
 use odocab_model::{Pose2, PositionFix, Vehicle};
 
@@ -59,7 +59,7 @@ fn with_fixes(
 }
 
 /// `ekf` on the kinematic frames (massless: no side slip to model), told `fix`.
-fn ekf(vehicle: &Vehicle, fix: FixPrior, start: Pose2, start_prior: StartPrior) -> GyroEkf {
+fn ekf(vehicle: &Vehicle, fix: FixPrior, start: Pose2, start_prior: StartPrior) -> Ekf {
     let calibration = Calibration {
         fix,
         start: start_prior,
@@ -69,7 +69,7 @@ fn ekf(vehicle: &Vehicle, fix: FixPrior, start: Pose2, start_prior: StartPrior) 
         mass_kg: 0.0,
         ..EkfSettings::default()
     };
-    GyroEkf::with_settings(&calibration, start, settings).expect("valid")
+    Ekf::with_settings(&calibration, start, settings).expect("valid")
 }
 
 /// Runs `e` over the drive; the RMS position error over the frames from `from_s` on.

@@ -4,7 +4,7 @@
 //! of their information matrix).
 
 use nalgebra::{DMatrix, DVector, Matrix1x2, Matrix2, RowVector2, SMatrix, Vector1, Vector2};
-use odocab_filter::{Ekf, FixedLag, Gaussian, LinearMeasurement, Stage};
+use odocab_filter::{ExtendedKalman, FixedLag, Gaussian, LinearMeasurement, Stage};
 use odocab_model::{Duration, Time};
 
 /// One frame of a constant-velocity system (position, velocity): its step (0: no time
@@ -54,7 +54,7 @@ fn frames(n: usize) -> Vec<Frame> {
 fn stages(frames: &[Frame]) -> Vec<Stage<2, 1>> {
     let reading =
         LinearMeasurement::<2, 1>::new(Matrix1x2::new(1.0, 0.0), SMatrix::<f64, 1, 1>::new(R_POS));
-    let mut ekf = Ekf::new(prior());
+    let mut ekf = ExtendedKalman::new(prior());
     let mut time = 0.0;
     frames
         .iter()

@@ -7,7 +7,7 @@ mod common;
 use common::{drive, seg, straight, with_compass, Drive};
 use nalgebra::Vector3;
 use odocab_filter::{
-    chi_square_quantile, Calibration, EkfSettings, Estimator, FilterError, GyroEkf, ModelEkf,
+    chi_square_quantile, Calibration, Ekf, EkfSettings, Estimator, FilterError, ModelEkf,
     ModelNoise, OdometryEstimator, SeedEkf, SeedNoise, StartPrior, WheelDeadReckoning,
 };
 use odocab_model::geometry::{EncoderSpec, VehicleParams};
@@ -23,12 +23,12 @@ fn run(e: &mut dyn Estimator, d: &Drive) -> Pose2 {
 
 /// `ekf` on the synthetic frames, which are kinematic (tyres that need no side force):
 /// its side-slip model told so by a massless vehicle.
-fn rigid_ekf(cal: &Calibration) -> GyroEkf {
+fn rigid_ekf(cal: &Calibration) -> Ekf {
     let settings = EkfSettings {
         mass_kg: 0.0,
         ..EkfSettings::default()
     };
-    GyroEkf::with_settings(cal, Pose2::default(), settings).expect("valid")
+    Ekf::with_settings(cal, Pose2::default(), settings).expect("valid")
 }
 
 fn all(vehicle: &Vehicle) -> Vec<Box<dyn Estimator>> {
@@ -183,7 +183,7 @@ fn seed_ekf_pose_is_the_odometry_pose_bit_for_bit() {
     );
 }
 
-fn turn_with_fault(fault: common::Fault, speed: f64, phi: f64) -> (GyroEkf, Pose2) {
+fn turn_with_fault(fault: common::Fault, speed: f64, phi: f64) -> (Ekf, Pose2) {
     let cycab = Vehicle::cycab();
     let segments = [
         seg(1.0, 0.0, 0.0),
@@ -254,7 +254,7 @@ fn gyro_bias_is_learnt_at_standstill_and_the_heading_held() {
     let d = drive(&cycab, &[seg(5.0, 0.0, 0.0)], bias, None);
     let mut ekf = rigid_ekf(&Calibration::nominal(&cycab));
     let err = run(&mut ekf, &d);
-    let learnt = ekf.belief().x()[odocab_filter::gyro_ekf::BIAS];
+    let learnt = ekf.belief().x()[odocab_filter::ekf::BIAS];
     assert!(
         (learnt - bias).abs() < 0.01f64.to_radians(),
         "{}",
@@ -348,7 +348,7 @@ fn ekf_learns_the_gyro_bias_on_the_move_from_odometrys_yaw() {
     let mut ekf = rigid_ekf(&Calibration::nominal(&cycab));
     run(&mut ekf, &d);
     assert_eq!(ekf.diagnostics().still_frames, 0, "never stopped");
-    let learnt = ekf.belief().x()[odocab_filter::gyro_ekf::BIAS];
+    let learnt = ekf.belief().x()[odocab_filter::ekf::BIAS];
     assert!(
         (learnt - bias).abs() < 0.05 * bias,
         "{} °/s for {} °/s",
@@ -375,7 +375,7 @@ fn the_compass_corrects_a_wrong_start_heading() {
             compass_bias_sigma_rad: 0.5f64.to_radians(),
             ..EkfSettings::default()
         };
-        let mut ekf = GyroEkf::with_settings(&cal, start, settings).expect("valid");
+        let mut ekf = Ekf::with_settings(&cal, start, settings).expect("valid");
         run(&mut ekf, &d).theta.to_degrees().abs()
     };
     let (with, without) = (end_heading(true), end_heading(false));
@@ -390,7 +390,7 @@ fn every_estimator_answers_to_its_registry_name() {
     let names: Vec<&str> = all(&cycab).iter().map(|e| e.name()).collect();
     assert_eq!(names, ["odometry", "seed-ekf", "model-ekf", "ekf"]);
     let cal = Calibration::nominal(&cycab);
-    let oracle = GyroEkf::new(&cal, Pose2::default())
+    let oracle = Ekf::new(&cal, Pose2::default())
         .expect("valid")
         .named("ekf-oracle");
     assert_eq!(oracle.name(), "ekf-oracle");
@@ -614,8 +614,8 @@ fn blind_frames_hold_the_heading_with_the_unknown_rates_variance() {
     };
     let cal = Calibration::nominal(&cycab);
     let start = Pose2::new(0.0, 0.0, 0.3);
-    let mut ekf = GyroEkf::with_settings(&cal, start, settings).expect("valid");
-    let theta = odocab_filter::gyro_ekf::THETA;
+    let mut ekf = Ekf::with_settings(&cal, start, settings).expect("valid");
+    let theta = odocab_filter::ekf::THETA;
     let p0 = ekf.belief().p()[(theta, theta)];
     run(&mut ekf, &d);
     // The first frame has no time update.
@@ -660,7 +660,7 @@ fn a_flat_gyro_at_standstill_is_floored_and_a_zero_sample_count_never_measures()
         noise_from_standstill_samples: 0,
         ..EkfSettings::default()
     };
-    let mut ekf = GyroEkf::with_settings(&cal, Pose2::default(), never).expect("valid");
+    let mut ekf = Ekf::with_settings(&cal, Pose2::default(), never).expect("valid");
     run(&mut ekf, &noisy);
     assert_eq!(ekf.gyro_sigma_rad_s(), configured);
 }
@@ -920,10 +920,10 @@ fn ekf_position_noise_is_along_and_across_each_step_and_grows_with_the_travel_an
         ..EkfSettings::default()
     };
     let (q_along, q_cross, q_turn) = (2e-3, 5e-4, 3.0);
-    let mut quiet = GyroEkf::with_settings(&cal, Pose2::default(), base)
+    let mut quiet = Ekf::with_settings(&cal, Pose2::default(), base)
         .expect("valid")
         .keeping_predictions();
-    let mut straight_noise = GyroEkf::with_settings(
+    let mut straight_noise = Ekf::with_settings(
         &cal,
         Pose2::default(),
         EkfSettings {
@@ -934,8 +934,7 @@ fn ekf_position_noise_is_along_and_across_each_step_and_grows_with_the_travel_an
     )
     .expect("valid");
     let mut turn_noise =
-        GyroEkf::with_settings(&cal, Pose2::default(), EkfSettings { q_turn, ..base })
-            .expect("valid");
+        Ekf::with_settings(&cal, Pose2::default(), EkfSettings { q_turn, ..base }).expect("valid");
     let (mut expected, mut scrub) = (nalgebra::Matrix2::<f64>::zeros(), 0.0);
     let mut steer = d.frames[0].steer_rad;
     for (f, c) in d.frames.iter().zip(&d.commands) {
@@ -966,7 +965,7 @@ fn ekf_position_noise_is_along_and_across_each_step_and_grows_with_the_travel_an
     assert_eq!(quiet.estimate().pose, turn_noise.estimate().pose);
     assert!(quiet.estimate().pose.theta > 1.0, "a real turn");
     let p0 = quiet.estimate().covariance.expect("P");
-    let grew = |e: &GyroEkf| {
+    let grew = |e: &Ekf| {
         let p = e.estimate().covariance.expect("P") - p0;
         p.fixed_view::<2, 2>(0, 0).into_owned()
     };
@@ -1001,10 +1000,10 @@ fn ekf_side_slip_noise_is_across_the_linkages_direction() {
         ..EkfSettings::default()
     };
     let sigma = 0.3;
-    let mut base = GyroEkf::with_settings(&cal, Pose2::default(), certain)
+    let mut base = Ekf::with_settings(&cal, Pose2::default(), certain)
         .expect("valid")
         .keeping_predictions();
-    let mut noisy = GyroEkf::with_settings(
+    let mut noisy = Ekf::with_settings(
         &cal,
         Pose2::default(),
         EkfSettings {
@@ -1123,7 +1122,7 @@ fn quantization_variances(vehicle: &Vehicle) -> (f64, f64) {
 /// without a turn, only random-walks.
 #[test]
 fn ekf_speed_bias_and_gyro_scale_variances_at_rest_follow_their_scalar_recursions() {
-    use odocab_filter::gyro_ekf::{BIAS, GYRO_SCALE, SPEED};
+    use odocab_filter::ekf::{BIAS, GYRO_SCALE, SPEED};
     let cycab = Vehicle::cycab();
     let d = drive(&cycab, &[seg(1.0, 0.0, 0.0)], 0.0, None);
     let cal = Calibration::nominal(&cycab);
@@ -1134,7 +1133,7 @@ fn ekf_speed_bias_and_gyro_scale_variances_at_rest_follow_their_scalar_recursion
         gyro_scale_walk_per_sqrt_s: 0.02,
         ..EkfSettings::default()
     };
-    let mut ekf = GyroEkf::with_settings(&cal, Pose2::default(), s).expect("valid");
+    let mut ekf = Ekf::with_settings(&cal, Pose2::default(), s).expect("valid");
     let travel = quantization_variances(&cycab).0;
     let dt = common::DT_NS as f64 * 1e-9;
     let (mut p_speed, mut p_bias) = (1e-4, cal.gyro_bias_sigma_rad_s.powi(2));
@@ -1191,7 +1190,7 @@ fn ekf_learns_a_compass_bias_beside_a_known_heading() {
     cal.start = odocab_filter::StartPrior::SURVEYED;
     let mut ekf = rigid_ekf(&cal);
     let err = run(&mut ekf, &d);
-    let learnt = ekf.belief().x()[odocab_filter::gyro_ekf::COMPASS_BIAS];
+    let learnt = ekf.belief().x()[odocab_filter::ekf::COMPASS_BIAS];
     assert!(
         (learnt - bias).abs() < 0.1f64.to_radians(),
         "{}°",
@@ -1206,7 +1205,7 @@ fn ekf_learns_a_compass_bias_beside_a_known_heading() {
 /// correlates them with the speed).
 #[test]
 fn ekf_speed_variance_on_the_move_adds_the_slip_of_the_speed() {
-    use odocab_filter::gyro_ekf::SPEED;
+    use odocab_filter::ekf::SPEED;
     let cycab = Vehicle::cycab();
     let d = drive(&cycab, &[seg(1.0, 2.0, 0.0), seg(2.0, 2.0, 0.0)], 0.0, None);
     let cal = Calibration::nominal(&cycab);
@@ -1215,7 +1214,7 @@ fn ekf_speed_variance_on_the_move_adds_the_slip_of_the_speed() {
         slip_rel: 0.05,
         ..EkfSettings::default()
     };
-    let mut ekf = GyroEkf::with_settings(&cal, Pose2::default(), s).expect("valid");
+    let mut ekf = Ekf::with_settings(&cal, Pose2::default(), s).expect("valid");
     let travel = quantization_variances(&cycab).0;
     let dt = common::DT_NS as f64 * 1e-9;
     let mut p_speed = 1e-4;
@@ -1284,7 +1283,7 @@ fn ekf_learns_odometrys_yaw_bias_per_metre_from_unequal_radii() {
     assert!(c.abs() > 1e-3, "odometry does turn: {c} rad/m");
     let mut ekf = rigid_ekf(&Calibration::nominal(&cycab));
     run(&mut ekf, &d);
-    let learnt = ekf.belief().x()[odocab_filter::gyro_ekf::CURVATURE];
+    let learnt = ekf.belief().x()[odocab_filter::ekf::CURVATURE];
     assert!((learnt - c).abs() < 0.1 * c.abs(), "{learnt} vs {c} rad/m");
 }
 
@@ -1316,7 +1315,7 @@ fn ekf_without_a_gyro_has_odometrys_heading_noise() {
         ..EkfSettings::default()
     };
     let (per_rad, per_m) = (2e-3, 3e-5);
-    let build = |s: EkfSettings| GyroEkf::with_settings(&cal, Pose2::default(), s).expect("ok");
+    let build = |s: EkfSettings| Ekf::with_settings(&cal, Pose2::default(), s).expect("ok");
     let mut quiet = build(base).keeping_predictions();
     let mut turning = build(EkfSettings {
         fallback_q_per_rad: per_rad,
@@ -1348,7 +1347,7 @@ fn ekf_without_a_gyro_has_odometrys_heading_noise() {
     assert_eq!(diagnostics.still_frames, 0);
     assert_eq!(diagnostics.fallback_frames, d.frames.len() as u64 - 1);
     assert!(turned > 1.0 && rolled > 4.0, "{turned} rad, {rolled} m");
-    let theta = |e: &GyroEkf| e.estimate().covariance.expect("P")[(2, 2)];
+    let theta = |e: &Ekf| e.estimate().covariance.expect("P")[(2, 2)];
     let p0 = theta(&quiet);
     let grew = theta(&turning) - p0;
     assert!(
@@ -1373,7 +1372,7 @@ fn ekf_without_a_gyro_has_odometrys_heading_noise() {
 #[test]
 fn ekf_yaw_window_is_the_kalman_update_of_odometrys_turn_against_the_gyros() {
     use nalgebra::{SMatrix, SVector};
-    use odocab_filter::gyro_ekf::{BIAS, CURVATURE, GYRO_SCALE, SCALE, SPEED, STATES};
+    use odocab_filter::ekf::{BIAS, CURVATURE, GYRO_SCALE, SCALE, SPEED, STATES};
     let cycab = Vehicle::cycab();
     let phi = 13f64.to_radians();
     let d = drive(&cycab, &[seg(2.0, 1.2, phi), seg(2.0, 1.2, phi)], 0.0, None);
@@ -1382,7 +1381,7 @@ fn ekf_yaw_window_is_the_kalman_update_of_odometrys_turn_against_the_gyros() {
         mass_kg: 0.0,
         ..EkfSettings::default()
     };
-    let mut ekf = GyroEkf::with_settings(&cal, Pose2::default(), s)
+    let mut ekf = Ekf::with_settings(&cal, Pose2::default(), s)
         .expect("valid")
         .keeping_predictions();
     let mut wheels = WheelDeadReckoning::new(&cycab, Pose2::default()).expect("valid");
@@ -1540,7 +1539,7 @@ fn model_ekf_odometry_noise_adds_the_slip_of_the_speed_and_the_scrub_of_the_yaw_
 /// well away from 0.
 #[test]
 fn ekf_gyro_heading_noise_is_the_white_noise_through_the_gyros_scale() {
-    use odocab_filter::gyro_ekf::GYRO_SCALE;
+    use odocab_filter::ekf::GYRO_SCALE;
     fn reads_high(_: usize, f: &mut SensorFrame) {
         let gyro = odocab_model::GyroCalibration::seed();
         f.gyro_v = gyro.zero_rate_v + (f.gyro_v - gyro.zero_rate_v) * 1.05;
@@ -1550,7 +1549,7 @@ fn ekf_gyro_heading_noise_is_the_white_noise_through_the_gyros_scale() {
     let turns = [seg(2.0, 1.2, phi), seg(30.0, 1.2, phi)];
     let d = drive(&cycab, &turns, 0.0, Some(reads_high));
     let cal = Calibration::nominal(&cycab);
-    let mut ekf = GyroEkf::new(&cal, Pose2::default())
+    let mut ekf = Ekf::new(&cal, Pose2::default())
         .expect("valid")
         .keeping_predictions();
     let dt = common::DT_NS as f64 * 1e-9;

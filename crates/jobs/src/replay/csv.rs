@@ -293,8 +293,8 @@ pub fn adapt(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use odocab_filter::gyro_ekf::BIAS;
-    use odocab_filter::{EkfSettings, Estimator, GyroEkf};
+    use odocab_filter::ekf::BIAS;
+    use odocab_filter::{Ekf, EkfSettings, Estimator};
     use odocab_model::DriveCommand;
 
     /// A gyro logged in rad/s, read by `ekf` as `replay` sets it up: its bias's variance
@@ -313,7 +313,7 @@ mod tests {
         let config = BTreeMap::from([(GYRO_IS_RATE.to_string(), "rate_rad_s".to_string())]);
         adapt(&config, &mut setups).expect("a rate gyro adapts");
         let calibration = &setups[0].calibration;
-        let mut ekf = GyroEkf::new(calibration, Pose2::default()).expect("valid");
+        let mut ekf = Ekf::new(calibration, Pose2::default()).expect("valid");
         let p0 = ekf.belief().p()[(BIAS, BIAS)];
         let dt = 0.01;
         let frames = 2000;

@@ -1,14 +1,14 @@
 //! One frame of `ekf`: the predict and the measurement updates.
 
 use super::{
-    GyroEkf, RefusedFixes, YawWindow, BIAS, COMPASS_BIAS, CURVATURE, GYRO_SCALE, SCALE, SPEED,
-    STATES, THETA, X, Y,
+    Ekf, RefusedFixes, YawWindow, BIAS, COMPASS_BIAS, CURVATURE, GYRO_SCALE, SCALE, SPEED, STATES,
+    THETA, X, Y,
 };
-use crate::ekf::UpdateOutcome;
 use crate::error::FilterError;
 use crate::gate::Gate;
 use crate::gaussian::Gaussian;
 use crate::input::WheelStep;
+use crate::kalman::UpdateOutcome;
 use crate::linearized::Linearized;
 use nalgebra::{Matrix2, SMatrix, SVector, Vector1, Vector2};
 use odocab_model::odometry::{integrate, jacobians};
@@ -65,7 +65,7 @@ fn scalar(
     }
 }
 
-impl GyroEkf {
+impl Ekf {
     /// One frame's (Δs, Δθ) quantization variances: the datasheet's count times the
     /// counts the encoders are seen to advance by (`WheelReader::quantum_counts`).
     fn quantization(&self) -> (f64, f64) {
@@ -479,7 +479,7 @@ impl GyroEkf {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::gyro_ekf::{EkfSettings, GyroEkf};
+    use crate::ekf::{Ekf, EkfSettings};
     use crate::Calibration;
     use odocab_model::Vehicle;
 
@@ -502,7 +502,7 @@ mod tests {
         let cycab = Vehicle::cycab();
         let mut calibration = Calibration::nominal(&cycab);
         calibration.fix.lever_arm_m = [1.5, -0.4];
-        let ekf = GyroEkf::new(&calibration, Pose2::default()).expect("valid");
+        let ekf = Ekf::new(&calibration, Pose2::default()).expect("valid");
         let x = SVector::<f64, STATES>::from_column_slice(&[
             3.0, -1.0, 2.2, 1.0, 0.01, 0.0, 0.0, 0.0, 0.0,
         ]);
@@ -543,7 +543,7 @@ mod tests {
             cornering_n_per_rad: 0.0,
             ..EkfSettings::default()
         };
-        let ekf = GyroEkf::with_settings(&Calibration::nominal(&cycab), Pose2::default(), settings)
+        let ekf = Ekf::with_settings(&Calibration::nominal(&cycab), Pose2::default(), settings)
             .expect("valid");
         let geometry = SteerGeometry::unset().at(&cycab, 0.2);
         let x = SVector::<f64, STATES>::from_column_slice(&[

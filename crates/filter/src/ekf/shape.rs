@@ -10,7 +10,7 @@
 //! as a change (0.01 °/s a block, against the tens of °/s of a turn).
 //! `docs/estimation.md`, "The datasheet gyro".
 
-use super::GyroEkf;
+use super::Ekf;
 
 /// The gyro's rate averaged over blocks, and the last block's mean.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -37,7 +37,7 @@ impl ShapeWatch {
     }
 }
 
-impl GyroEkf {
+impl Ekf {
     /// Takes this frame's usable rate; at the end of a block, the variance the change of
     /// rate adds to the bias, (rad/s)², for the next prediction's Q.
     pub(super) fn shape_variance(&mut self, rate: Option<f64>, dt: f64) -> f64 {

@@ -1,7 +1,7 @@
 //! The constants of `ekf`, each with its unit and why it has its value
 //! (`docs/estimation.md` gives the numbers behind them).
 
-/// Settings of [`GyroEkf`](super::GyroEkf).
+/// Settings of [`Ekf`](super::Ekf).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct EkfSettings {
     /// White noise of one gyro sample, rad/s (seed's rate table: ≈ 0.2 °/s).

@@ -5,11 +5,11 @@
 //! The Joseph form's covariance update, through I − KH against its rank-1 form; the
 //! time update of a 9-state filter through the full F P Fᵀ against its pose-rows form.
 //!
-//! `cargo bench -p odocab-filter --bench ekf`
+//! `cargo bench -p odocab-filter --bench kalman`
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::{DMatrix, DVector, SMatrix, SVector};
-use odocab_filter::{Ekf, Gate, Gaussian, LinearMeasurement};
+use odocab_filter::{ExtendedKalman, Gate, Gaussian, LinearMeasurement};
 use std::hint::black_box;
 
 /// A constant-velocity-like transition: F = I + dt on the superdiagonal.
@@ -30,7 +30,7 @@ fn bench_static<const N: usize>(c: &mut Criterion, name: &str) {
         .with_gate(Gate::threshold(1e6).unwrap_or(Gate::OFF));
     let start = Gaussian::new(SVector::<f64, N>::zeros(), SMatrix::identity());
     let Ok(start) = start else { return };
-    let mut ekf = Ekf::new(start);
+    let mut ekf = ExtendedKalman::new(start);
     let mut k = 0u32;
     c.bench_function(name, |b| {
         b.iter(|| {
@@ -107,7 +107,7 @@ fn ekf_step(c: &mut Criterion) {
 
 /// The Joseph-form covariance update of one scalar measurement on `ekf`'s 8 states:
 /// the product through I − KH (the code before) against the rank-1 form now in
-/// `Ekf::update` (`odocab_filter::joseph`), in the same run.
+/// `ExtendedKalman::update` (`odocab_filter::joseph`), in the same run.
 fn joseph_update(c: &mut Criterion) {
     const N: usize = 8;
     let l = SMatrix::<f64, N, N>::from_fn(|i, j| ((i * 7 + j * 3) % 11) as f64 * 0.01);
@@ -138,7 +138,7 @@ fn joseph_update(c: &mut Criterion) {
 
 /// The time update of `ekf`'s 9 states, whose F is the identity but in the pose's three
 /// rows: the full F P Fᵀ (the code before) against the product in that structure
-/// (`Ekf::predict_top_rows`), in the same run, on the same F and P.
+/// (`ExtendedKalman::predict_top_rows`), in the same run, on the same F and P.
 fn predict_structure(c: &mut Criterion) {
     const N: usize = 9;
     let l = SMatrix::<f64, N, N>::from_fn(|i, j| ((i * 5 + j * 3) % 7) as f64 * 0.01);
@@ -161,14 +161,14 @@ fn predict_structure(c: &mut Criterion) {
     let mut group = c.benchmark_group("predict_9_states");
     group.bench_function("full F P F^T (before)", |b| {
         b.iter(|| {
-            let mut ekf = Ekf::new(start);
+            let mut ekf = ExtendedKalman::new(start);
             let _ = ekf.predict(x, black_box(&f), black_box(&q));
             black_box(ekf)
         })
     });
     group.bench_function("pose rows only (now)", |b| {
         b.iter(|| {
-            let mut ekf = Ekf::new(start);
+            let mut ekf = ExtendedKalman::new(start);
             let _ = ekf.predict_top_rows(x, black_box(&top), black_box(&q));
             black_box(ekf)
         })

@@ -80,16 +80,16 @@ impl UpdateCounts {
 
 /// An extended Kalman filter over N states.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Ekf<const N: usize> {
+pub struct ExtendedKalman<const N: usize> {
     state: Gaussian<N>,
     angular: [bool; N],
     counts: UpdateCounts,
 }
 
-impl<const N: usize> Ekf<N> {
+impl<const N: usize> ExtendedKalman<N> {
     /// A filter starting from `initial`, with no angular state and zero counts.
-    pub fn new(initial: Gaussian<N>) -> Ekf<N> {
-        Ekf {
+    pub fn new(initial: Gaussian<N>) -> ExtendedKalman<N> {
+        ExtendedKalman {
             state: initial,
             angular: [false; N],
             counts: UpdateCounts::default(),
@@ -98,7 +98,10 @@ impl<const N: usize> Ekf<N> {
 
     /// The same, with the state components at `indices` kept wrapped into [−π, π) after
     /// every step (and now).
-    pub fn with_angle_states(mut self, indices: &[usize]) -> Result<Ekf<N>, FilterError> {
+    pub fn with_angle_states(
+        mut self,
+        indices: &[usize],
+    ) -> Result<ExtendedKalman<N>, FilterError> {
         self.angular = mask(indices)?;
         let x = self.wrap_state(*self.state.x());
         self.state = Gaussian::from_parts(x, *self.state.p());
@@ -139,7 +142,7 @@ impl<const N: usize> Ekf<N> {
     /// rows, `f_top` (a pose driven by the other states, which stay as they are or
     /// random-walk): with A = F₁ P (R × N), F P Fᵀ is A F₁ᵀ in the top-left block, A's
     /// other columns beside it and P below, O(R N²) instead of the O(N³) of the full
-    /// product (`benches/ekf.rs`, `predict`). The result is the full product's.
+    /// product (`benches/kalman.rs`, `predict`). The result is the full product's.
     pub fn predict_top_rows<const R: usize>(
         &mut self,
         x_new: SVector<f64, N>,
@@ -285,7 +288,7 @@ fn check_prediction<const N: usize>(
 /// The Joseph form (I − KH) P (I − KH)ᵀ + K R Kᵀ, the product taken in its rank-M
 /// structure: (I − KH) P = P − K (HP) and A (I − KH)ᵀ = A − (A Hᵀ) Kᵀ, so an update of
 /// M measurements costs O(N²M) instead of the O(N³) of forming I − KH
-/// (`benches/ekf.rs`, `joseph`). `hp` is H P.
+/// (`benches/kalman.rs`, `joseph`). `hp` is H P.
 pub fn joseph<const N: usize, const M: usize>(
     p: &SMatrix<f64, N, N>,
     hp: &SMatrix<f64, M, N>,
@@ -305,8 +308,8 @@ mod tests {
     use nalgebra::{Matrix1, Matrix1x2, Matrix2, Matrix2x4, Matrix4, Vector1, Vector2, Vector4};
     use proptest::prelude::*;
 
-    fn scalar(x: f64, p: f64) -> Ekf<1> {
-        Ekf::new(Gaussian::new(Vector1::new(x), Matrix1::new(p)).expect("valid"))
+    fn scalar(x: f64, p: f64) -> ExtendedKalman<1> {
+        ExtendedKalman::new(Gaussian::new(Vector1::new(x), Matrix1::new(p)).expect("valid"))
     }
 
     fn direct(r: f64) -> LinearMeasurement<1, 1> {
@@ -357,7 +360,7 @@ mod tests {
             f.fixed_view_mut::<2, 5>(0, 0).copy_from(&f_top);
             let q = Matrix5::from_diagonal(&Vector5::from_row_slice(&q));
             let x = Vector5::new(1.0, 2.0, 3.0, 4.0, 5.0);
-            let mut full = Ekf::new(Gaussian::new(x, p).expect("valid"));
+            let mut full = ExtendedKalman::new(Gaussian::new(x, p).expect("valid"));
             let mut fast = full;
             full.predict(x, &f, &q).expect("finite");
             fast.predict_top_rows(x, &f_top, &q).expect("finite");
@@ -410,9 +413,10 @@ mod tests {
         // P⁺ = [[2/3,1/3],[1/3,1/3]] — also the batch least-squares answer.
         let f = Matrix2::new(1.0, 1.0, 0.0, 1.0);
         let m = LinearMeasurement::new(Matrix1x2::new(1.0, 0.0), Matrix1::new(1.0));
-        let mut ekf = Ekf::new(Gaussian::new(Vector2::zeros(), Matrix2::identity()).expect("ok"));
+        let mut ekf =
+            ExtendedKalman::new(Gaussian::new(Vector2::zeros(), Matrix2::identity()).expect("ok"));
         let third = 1.0 / 3.0;
-        let expect = |ekf: &Ekf<2>, x: [f64; 2], p: [f64; 4]| {
+        let expect = |ekf: &ExtendedKalman<2>, x: [f64; 2], p: [f64; 4]| {
             for (a, b) in ekf.state().x().iter().zip(x) {
                 assert!(close(*a, b, 1e-14), "x {a} vs {b}");
             }
@@ -447,7 +451,7 @@ mod tests {
         let r = Matrix2::new(0.4, 0.05, 0.05, 0.3);
         let x = Vector4::new(1.0, -2.0, 0.5, 3.0);
         let z = Vector2::new(1.4, -3.1);
-        let mut ekf = Ekf::new(Gaussian::new(x, p).expect("valid"));
+        let mut ekf = ExtendedKalman::new(Gaussian::new(x, p).expect("valid"));
         assert!(ekf.update(&LinearMeasurement::new(h, r), &z).is_accepted());
 
         let s = h * p * h.transpose() + r;
@@ -511,8 +515,9 @@ mod tests {
 
     #[test]
     fn nan_and_infinite_measurements_are_refused_counted_and_change_nothing() {
-        let mut ekf =
-            Ekf::new(Gaussian::new(Vector2::new(1.0, 2.0), Matrix2::identity()).expect("ok"));
+        let mut ekf = ExtendedKalman::new(
+            Gaussian::new(Vector2::new(1.0, 2.0), Matrix2::identity()).expect("ok"),
+        );
         let before = *ekf.state();
         let m = LinearMeasurement::new(Matrix2::identity(), Matrix2::identity());
         for z in [
@@ -574,7 +579,8 @@ mod tests {
         // P = [[1, 1e150], [1e150, 1e300]], R = 1, so S = 2 and K = (1/2, 5e149). z = 1e150
         // gives a finite NIS (5e299) and a finite P⁺, but x₂ + K₂ y = MAX + 5e299 = ∞.
         let p = Matrix2::new(1.0, 1e150, 1e150, 1e300);
-        let mut ekf = Ekf::new(Gaussian::new(Vector2::new(0.0, f64::MAX), p).expect("valid"));
+        let mut ekf =
+            ExtendedKalman::new(Gaussian::new(Vector2::new(0.0, f64::MAX), p).expect("valid"));
         let before = *ekf.state();
         let m = LinearMeasurement::new(Matrix1x2::new(1.0, 0.0), Matrix1::new(1.0));
         assert_eq!(
@@ -616,9 +622,10 @@ mod tests {
 
     #[test]
     fn set_state_replaces_the_belief_wraps_its_angles_and_keeps_the_counts() {
-        let mut ekf = Ekf::new(Gaussian::new(Vector2::zeros(), Matrix2::identity()).expect("ok"))
-            .with_angle_states(&[1])
-            .expect("index in range");
+        let mut ekf =
+            ExtendedKalman::new(Gaussian::new(Vector2::zeros(), Matrix2::identity()).expect("ok"))
+                .with_angle_states(&[1])
+                .expect("index in range");
         let m = LinearMeasurement::new(Matrix2::identity(), Matrix2::identity());
         assert!(ekf.update(&m, &Vector2::new(1.0, 1.0)).is_accepted());
         let p = Matrix2::new(3.0, 0.5, 0.5, 2.0);
@@ -671,7 +678,7 @@ mod tests {
             steps in prop::collection::vec(step(), 1..150)
         ) {
             let initial = Gaussian::new(Vector4::zeros(), Matrix4::identity()).expect("valid");
-            let mut ekf = Ekf::new(initial);
+            let mut ekf = ExtendedKalman::new(initial);
             for (a, q, h, r, z) in steps {
                 let f = Matrix4::identity() + Matrix4::from_row_slice(&a) * 0.05;
                 let x_new = f * ekf.state().x();

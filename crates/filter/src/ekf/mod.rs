@@ -35,12 +35,12 @@ pub use adaptive_noise::{LearntNoise, NoiseLearning, NoiseScale};
 pub use settings::EkfSettings;
 
 use crate::calibration::{Calibration, FixPrior};
-use crate::ekf::{Ekf, UpdateCounts};
 use crate::error::FilterError;
 use crate::estimator::{Estimate, Estimator};
 use crate::gate::Gate;
 use crate::gaussian::Gaussian;
 use crate::input::{elapsed, quantization_variances, WheelReader};
+use crate::kalman::{ExtendedKalman, UpdateCounts};
 use nalgebra::{SMatrix, SVector};
 use odocab_model::slip::SlideModel;
 use odocab_model::{
@@ -159,7 +159,7 @@ struct YawWindow {
 
 /// The project's EKF (see the module documentation).
 #[derive(Clone, Debug)]
-pub struct GyroEkf {
+pub struct Ekf {
     vehicle: Vehicle,
     odometry: WheelOdometry,
     gyro: GyroCalibration,
@@ -177,7 +177,7 @@ pub struct GyroEkf {
     gyro_sigma_rad_s: f64,
     noise: LearntNoise,
     time: Option<Time>,
-    filter: Ekf<STATES>,
+    filter: ExtendedKalman<STATES>,
     slide: SlideModel,
     slide_watch: blind::SlideWatch,
     gyro_nonlinearity_fs: f64,
@@ -186,7 +186,7 @@ pub struct GyroEkf {
     shape_variance_pending: f64,
     diagnostics: EkfDiagnostics,
     name: &'static str,
-    /// Keep each frame's prediction for a smoother ([`GyroEkf::keeping_predictions`]).
+    /// Keep each frame's prediction for a smoother ([`Ekf::keeping_predictions`]).
     keep_predictions: bool,
     prediction: Option<Prediction>,
 }
@@ -195,11 +195,11 @@ pub struct GyroEkf {
 /// three rows of F (the rest of F is the identity).
 pub type Prediction = (Gaussian<STATES>, SMatrix<f64, 3, STATES>);
 
-impl GyroEkf {
+impl Ekf {
     /// `ekf` with the default settings, starting at `start` (as uncertain as the
     /// calibration's `start`).
-    pub fn new(calibration: &Calibration, start: Pose2) -> Result<GyroEkf, FilterError> {
-        GyroEkf::with_settings(calibration, start, EkfSettings::calibrated(calibration))
+    pub fn new(calibration: &Calibration, start: Pose2) -> Result<Ekf, FilterError> {
+        Ekf::with_settings(calibration, start, EkfSettings::calibrated(calibration))
     }
 
     /// `ekf` with other settings.
@@ -207,7 +207,7 @@ impl GyroEkf {
         calibration: &Calibration,
         start: Pose2,
         settings: EkfSettings,
-    ) -> Result<GyroEkf, FilterError> {
+    ) -> Result<Ekf, FilterError> {
         let vehicle = calibration.vehicle.clone();
         let mut x0 = SVector::<f64, STATES>::zeros();
         x0[X] = start.x;
@@ -225,7 +225,7 @@ impl GyroEkf {
         let initial = Gaussian::new(x0, SMatrix::from_diagonal(&var))?;
         let compass_gate = Gate::probability(1, settings.compass_gate)?;
         let fix_gate = Gate::probability(2, settings.fix_gate)?;
-        Ok(GyroEkf {
+        Ok(Ekf {
             odometry: WheelOdometry::new(&vehicle),
             reader: WheelReader::new(&vehicle)?.with_steer(calibration.steer),
             slide: SlideModel::new(&vehicle, settings.mass_kg, settings.cornering_n_per_rad),
@@ -244,7 +244,7 @@ impl GyroEkf {
             gyro_sigma_rad_s: settings.gyro_sigma_rad_s,
             noise: LearntNoise::new(&settings.noise_learning, compass_gate, fix_gate),
             time: None,
-            filter: Ekf::new(initial),
+            filter: ExtendedKalman::new(initial),
             slide_watch: blind::SlideWatch::default(),
             gyro_nonlinearity_fs: calibration.gyro_nonlinearity_fs,
             shape_watch: shape::ShapeWatch::default(),
@@ -257,14 +257,14 @@ impl GyroEkf {
     }
 
     /// The same filter under another name (`ekf-oracle` when given true parameters).
-    pub fn named(mut self, name: &'static str) -> GyroEkf {
+    pub fn named(mut self, name: &'static str) -> Ekf {
         self.name = name;
         self
     }
 
-    /// The same filter keeping each frame's prediction for [`GyroEkf::take_prediction`]
+    /// The same filter keeping each frame's prediction for [`Ekf::take_prediction`]
     /// (what a smoother runs on).
-    pub fn keeping_predictions(mut self) -> GyroEkf {
+    pub fn keeping_predictions(mut self) -> Ekf {
         self.keep_predictions = true;
         self
     }
@@ -314,7 +314,7 @@ impl GyroEkf {
     }
 }
 
-impl Estimator for GyroEkf {
+impl Estimator for Ekf {
     fn name(&self) -> &'static str {
         self.name
     }

@@ -13,7 +13,7 @@
 //! deviation, not to the variance: σ ← σ + σ_ω·dt (`coherent_growth`).
 //! `docs/estimation.md`, "Blind moments".
 
-use super::{GyroEkf, STATES, THETA, X, Y};
+use super::{Ekf, STATES, THETA, X, Y};
 use nalgebra::SMatrix;
 use odocab_model::kinematics::rear_path_curvature;
 use odocab_model::odometry::WheelIncrement;
@@ -64,7 +64,7 @@ pub(super) fn coherent_growth(p: f64, delta: f64) -> f64 {
     2.0 * p.max(0.0).sqrt() * delta + delta * delta
 }
 
-impl GyroEkf {
+impl Ekf {
     /// The kinematic model's yaw rate for odometry's distance at the step's φ, rad/s.
     pub(super) fn model_yaw_rate(
         &self,
