@@ -13,15 +13,15 @@ use std::path::PathBuf;
 
 /// A job run without the GIL; its report's JSON document, byte for byte what the
 /// command prints with `--json`: as that text with `json`, else parsed into a dict.
-fn report<R: Report>(
+fn report<R: Report, E: Into<anyhow::Error>>(
     py: Python<'_>,
     json: bool,
-    job: impl FnOnce() -> anyhow::Result<R> + Send,
+    job: impl FnOnce() -> Result<R, E> + Send,
 ) -> PyResult<Bound<'_, PyAny>> {
     let text = py
         .detach(|| {
             let mut out = Vec::new();
-            write(&job()?, true, &mut out)?;
+            write(&job().map_err(Into::into)?, true, &mut out)?;
             Ok::<_, anyhow::Error>(String::from_utf8(out)?)
         })
         .map_err(py_error)?;
@@ -161,6 +161,8 @@ pub fn scenario<'py>(
         }
         _ => return Err(PyValueError::new_err("shard and out go together")),
     };
+    // What a recording's header says asked for it.
+    let command_line = format!("odocab.scenario({name:?}, runs={runs}, seed={seed}) in Python");
     let settings = campaign::Settings {
         name,
         runs,
@@ -175,6 +177,8 @@ pub fn scenario<'py>(
         record,
         mismatch,
         shard,
+        // What a recording's header says asked for it.
+        command_line,
     };
     report(py, json, || {
         campaign::run(&settings, &odocab_jobs::progress::Quiet)

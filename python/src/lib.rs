@@ -18,7 +18,8 @@ use pyo3::prelude::*;
 
 /// A job's error as Python's: `OSError` when a file could not be read or written,
 /// else `ValueError`, with the command's one-line message (each cause once).
-pub(crate) fn py_error(e: anyhow::Error) -> PyErr {
+pub(crate) fn py_error(e: impl Into<anyhow::Error>) -> PyErr {
+    let e: anyhow::Error = e.into();
     let message = odocab_jobs::error::chain(e.as_ref());
     let io = e
         .chain()

@@ -158,6 +158,7 @@ pub fn simulate(
         tracker_hz: tracker_hz.unwrap_or(1e9),
         tracker_sigma,
         truth_heading,
+        format: odocab_jobs::bench_data::run::RunFormat::Csv,
     };
     py.detach(|| {
         let run = odocab_jobs::bench_data::run::simulate(&settings)?;

@@ -61,7 +61,7 @@ impl Vehicle {
             wheel_law,
         };
         let json = kinematics::run(&settings)
-            .and_then(|r| Ok::<_, anyhow::Error>(serde_json::to_string(&r)?))
+            .and_then(|r| Ok::<_, odocab_jobs::error::JobsError>(serde_json::to_string(&r)?))
             .map_err(py_error)?;
         to_dict(py, &json)
     }
