@@ -42,6 +42,7 @@ fn replay(file: &Path, mapping: Option<PathBuf>) -> Value {
         plot: None,
         record: None,
         salvage: false,
+        command_line: "candump test".to_string(),
     };
     serde_json::to_value(odocab_jobs::replay::run(&s).expect("replay")).expect("json")
 }

@@ -607,6 +607,7 @@ pub fn check_recording(path: &Path) -> Result<RecordingCheck> {
         plot: None,
         record: None,
         salvage: false,
+        command_line: "load: the soak's replay".to_string(),
     })?;
     let v = serde_json::to_value(&report)?;
     check.replay_compared = v["reproduction"]["compared"].as_u64().unwrap_or(0);
@@ -650,7 +651,7 @@ pub fn start_local<C: odocab_runtime::Clock + Send + 'static>(
     let recording = match record {
         Some(path) => {
             let config = [("command".to_string(), "load".to_string())].into();
-            let header = odocab_jobs::record::header(&vehicle, &setups, config)?;
+            let header = odocab_jobs::record::header(&vehicle, &setups, config, "load --soak")?;
             let (sender, handle) = odocab_jobs::record::start(&path.to_string_lossy(), &header)?;
             runtime.set_tap(Box::new(odocab_server::record_tap::RecordTap::new(sender)));
             Some(handle)
