@@ -17,18 +17,13 @@ use odocab_model::{ActuatorCommand, Duration, Time, Vehicle};
 use odocab_runtime::backend::{BackendFault, Reading, VehicleBackend};
 use std::path::Path;
 
+mod bus;
 #[cfg(feature = "socketcan")]
 mod socket;
+
+pub use bus::CanBus;
 #[cfg(feature = "socketcan")]
 pub use socket::SocketCanBus;
-
-/// A CAN bus: frames received and sent, without blocking.
-pub trait CanBus {
-    /// The next frame waiting, time-stamped on receipt; `Ok(None)` when none is.
-    fn recv(&mut self) -> Result<Option<CanFrame>, BackendFault>;
-    /// Sends one frame.
-    fn send(&mut self, frame: &CanFrame) -> Result<(), BackendFault>;
-}
 
 /// A candump log as a bus: each instant's frames (one timestamp) are waiting in turn,
 /// one instant per drain; what is sent is kept.

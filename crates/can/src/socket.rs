@@ -3,7 +3,7 @@
 //! Untested live here (no CAN in this kernel): `docs/can.md` says what to run on a
 //! vehicle.
 
-use crate::CanBus;
+use crate::bus::CanBus;
 use odocab_log::can::CanFrame;
 use odocab_runtime::backend::BackendFault;
 use socketcan::{

@@ -1,7 +1,7 @@
 //! The CAN targets' bodies: the candump reader (and a log read as a run through the
 //! simulated vehicle's CAN mapping), and the DBC parser with its signals' decoding.
 
-use crate::{one_line, scratch, text};
+use crate::checks::{one_line, scratch, text};
 use odocab_log::can::candump::{format_frame, parse_line, CandumpReader};
 use odocab_log::can::dbc::{Dbc, Mux};
 use odocab_log::run_csv::{read_run, Mapping, ReadOptions};

@@ -15,8 +15,7 @@ use odocab_model::{ActuatorCommand, Vehicle, WheelLaw};
 use odocab_runtime::procedure::Description;
 use odocab_runtime::Catalogue;
 use odocab_sim::{SimSettings, Simulator};
-use std::fmt::Display;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::OnceLock;
 
 /// A target's body.
@@ -37,33 +36,13 @@ pub const TARGETS: [(&str, Body); 10] = [
 ];
 
 mod can;
+mod checks;
 pub use can::{candump, dbc_decode, DBC_SEPARATOR};
+use checks::{one_line, scratch, text};
 
 /// The byte that parts a `csv_mapping` input: the mapping's TOML before it, the CSV
 /// after; an input without it is a CSV in the native columns.
 pub const MAPPING_SEPARATOR: u8 = 0;
-
-/// Asserts the project's rule for bad input: an error of one non-empty line.
-fn one_line(error: impl Display) {
-    let text = error.to_string();
-    assert!(!text.trim().is_empty(), "an empty error message");
-    assert!(!text.contains('\n'), "an error of several lines: {text:?}");
-}
-
-/// A folder of this process's own for the files a reader must open by path.
-fn scratch() -> &'static Path {
-    static DIR: OnceLock<PathBuf> = OnceLock::new();
-    DIR.get_or_init(|| {
-        let dir = std::env::temp_dir().join(format!("odocab-fuzz-{}", std::process::id()));
-        // A failure shows at the first write, as a failed assertion naming the folder.
-        let _ = std::fs::create_dir_all(&dir);
-        dir
-    })
-}
-
-fn text(data: &[u8]) -> Option<&str> {
-    std::str::from_utf8(data).ok()
-}
 
 /// A recorded run in CSV, native or through a mapping (TOML, then
 /// [`MAPPING_SEPARATOR`], then the CSV), read as `odocab replay` and `calibrate
