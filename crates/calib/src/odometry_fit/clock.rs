@@ -192,19 +192,20 @@ pub(crate) fn align_clock(
         .filter(|v| v.is_finite())
         .fold(0.0, f64::max);
     let cap = 1.5 * odometry_max + 0.5;
-    let search = |dt: f64, from: f64, to: f64, step: f64| -> ClockAlignment {
+    // The shifts scored on all cores, the first best kept (what a scan keeps).
+    let search = |dt: f64, from: f64, to: f64, step: f64| -> Result<ClockAlignment> {
         let truth = truth_speeds(run, dt, max_gap_s, cap);
         let norm2 = odometry_norm2(blocks, traj, dt);
         let grid = PathGrid::new(blocks, traj, dt);
         let n = ((to - from) / step).ceil().max(0.0) as usize;
+        let taus: Vec<f64> = (0..=n).map(|k| from + k as f64 * step).collect();
+        let scores = lm::par_map(&taus, |&tau| score(&truth, &grid, norm2, tau))?;
         let mut best = ClockAlignment {
             offset_s: from,
             score: f64::NEG_INFINITY,
             common_m: 0.0,
         };
-        for k in 0..=n {
-            let tau = from + k as f64 * step;
-            let (s, common) = score(&truth, &grid, norm2, tau);
+        for (tau, (s, common)) in taus.into_iter().zip(scores) {
             if s > best.score {
                 best = ClockAlignment {
                     offset_s: tau,
@@ -213,16 +214,16 @@ pub(crate) fn align_clock(
                 };
             }
         }
-        best
+        Ok(best)
     };
-    let first = search(coarse, lo, hi, coarse / 2.0);
+    let first = search(coarse, lo, hi, coarse / 2.0)?;
     let fine = 0.1f64.min(coarse);
     let refined = search(
         fine,
         first.offset_s - coarse,
         first.offset_s + coarse,
         fine / 5.0,
-    );
+    )?;
     if refined.common_m.is_nan() || refined.common_m < min_common_m {
         return Err(CalibError::NotEnoughData(format!(
             "{}: the truth never moves with the log: at its best clock offset ({:.2} s, truth \
@@ -271,17 +272,17 @@ pub(super) fn search_time_offsets(
             let Ok(model) = problem.model(values) else {
                 return f64::INFINITY;
             };
+            let mut residuals = replay::RunResiduals::new(
+                run,
+                &problem.runs[run],
+                &problem.blocks[run],
+                &trajs[run],
+                &model,
+            );
             windows
                 .iter()
                 .map(|w| {
-                    replay::window_residuals(
-                        &problem.runs[run],
-                        &problem.blocks[run],
-                        &trajs[run],
-                        &model,
-                        w,
-                    )
-                    .map_or(0.0, |r| {
+                    residuals.of(w).map_or(0.0, |r| {
                         (0..GROUPS)
                             .map(|g| (r[g] / scales[w.level][g]).powi(2).ln_1p())
                             .sum::<f64>()

@@ -13,17 +13,24 @@
 //!   heading: the median angle between the truth's and the odometry's displacements over
 //!   the windows that barely turn (where the tracked point's offset does not matter).
 
-use super::lm::{Problem, Scales, GROUPS};
+use super::lm::{par_map, Problem, Scales, GROUPS};
 use super::params::Kind;
 use super::replay::{rotate, Trajectory};
+use crate::error::Result;
 use nalgebra::DVector;
 
 /// Ratios of the steering gain to its start value tried, per sign: 0.15 to 6.7 by 10 %
 /// (the 0.2 to 5 a nominal value may be off by, and a margin).
 const GAIN_STEPS: usize = 41;
 
-/// Runs the global stage on `values` (the free parameters are `free`).
-pub(crate) fn start(problem: &Problem, values: &mut [f64], free: &[usize], floor: f64) {
+/// Runs the global stage on `values` (the free parameters are `free`), the grids'
+/// candidates shared between the cores; a worker's panic is an error.
+pub(crate) fn start(
+    problem: &Problem,
+    values: &mut [f64],
+    free: &[usize],
+    floor: f64,
+) -> Result<()> {
     let slot = |kind: Kind| {
         free.iter()
             .copied()
@@ -34,7 +41,7 @@ pub(crate) fn start(problem: &Problem, values: &mut [f64], free: &[usize], floor
     }
     if let Some(j) = slot(Kind::SteerGain) {
         let Some((r, _)) = problem.evaluate(values) else {
-            return;
+            return Ok(());
         };
         let scales = problem.scales(&r, floor);
         let pose_free: Vec<usize> = free
@@ -56,38 +63,36 @@ pub(crate) fn start(problem: &Problem, values: &mut [f64], free: &[usize], floor
             }
         };
         let g0 = values[j];
-        let mut best = (cost(values), g0);
         let (low, high) = (0.15f64.ln(), (1.0f64 / 0.15).ln());
         let step = (high - low) / (GAIN_STEPS - 1) as f64;
-        for sign in [1.0, -1.0] {
-            for k in 0..GAIN_STEPS {
-                let g = sign * g0 * (low + step * k as f64).exp();
-                let mut v = values.to_vec();
-                v[j] = g;
-                let c = cost(&v);
-                if c < best.0 {
-                    best = (c, g);
-                }
-            }
-        }
-        values[j] = best.1;
+        let gains: Vec<f64> = [1.0, -1.0]
+            .iter()
+            .flat_map(|sign| {
+                (0..GAIN_STEPS).map(move |k| sign * g0 * (low + step * k as f64).exp())
+            })
+            .collect();
+        let costs = par_map(&gains, |&g| {
+            let mut v = values.to_vec();
+            v[j] = g;
+            cost(&v)
+        })?;
+        values[j] = first_lowest(cost(values), g0, gains.into_iter().zip(costs));
         refine_gain(values, j, step, &cost);
         tracked_pose(problem, values, &pose_free, &scales);
         if let Some(l) = slot(Kind::Wheelbase) {
             let (l0, g) = (values[l], values[j]);
-            let mut best = (cost(values), l0, g);
-            for k in -6i32..=6 {
-                let wheelbase = l0 * (1.0 + 0.05 * f64::from(k));
+            let candidates: Vec<(f64, f64)> = (-6i32..=6)
+                .map(|k| l0 * (1.0 + 0.05 * f64::from(k)))
+                .map(|wheelbase| (wheelbase, g * wheelbase / l0))
+                .collect();
+            let costs = par_map(&candidates, |&(wheelbase, gain)| {
                 let mut v = values.to_vec();
                 v[l] = wheelbase;
-                v[j] = g * wheelbase / l0;
-                let c = cost(&v);
-                if c < best.0 {
-                    best = (c, wheelbase, v[j]);
-                }
-            }
-            values[l] = best.1;
-            values[j] = best.2;
+                v[j] = gain;
+                cost(&v)
+            })?;
+            (values[l], values[j]) =
+                first_lowest(cost(values), (l0, g), candidates.into_iter().zip(costs));
             refine_gain(values, j, step / 4.0, &cost);
             tracked_pose(problem, values, &pose_free, &scales);
         }
@@ -100,6 +105,20 @@ pub(crate) fn start(problem: &Problem, values: &mut [f64], free: &[usize], floor
             yaw_from_straight_windows(problem, values, j);
         }
     }
+    Ok(())
+}
+
+/// The candidate of lowest cost, the earliest among equals, unless none is below
+/// `current`'s cost (then `current`): what a sequential scan keeping the first strict
+/// improvement finds.
+fn first_lowest<T>(current_cost: f64, current: T, candidates: impl Iterator<Item = (T, f64)>) -> T {
+    let mut best = (current_cost, current);
+    for (x, c) in candidates {
+        if c < best.0 {
+            best = (c, x);
+        }
+    }
+    best.1
 }
 
 /// Golden-section search of the gain's log over ± `span` around its value.

@@ -7,7 +7,7 @@
 //! algorithm with Marquardt's scaling of the damping by diag(JᵀWJ).
 
 use super::params::{Layout, Model, Nominals};
-use super::replay::{replay, window_residuals, Blocks, Trajectory, Window};
+use super::replay::{replay, Blocks, RunResiduals, Trajectory, Window};
 use crate::error::Result;
 use nalgebra::{DMatrix, DVector};
 use odocab_model::run::RecordedRun;
@@ -124,9 +124,11 @@ impl Problem<'_> {
     /// replay (a time offset pushed it off the log) gives zeros.
     pub(crate) fn residuals(&self, model: &Model, trajs: &[Trajectory]) -> DVector<f64> {
         let mut r = DVector::zeros(GROUPS * self.windows.len());
+        let mut per_run: Vec<RunResiduals> = (0..self.runs.len())
+            .map(|i| RunResiduals::new(i, &self.runs[i], &self.blocks[i], &trajs[i], model))
+            .collect();
         for (k, w) in self.windows.iter().enumerate() {
-            let (run, blocks, traj) = (&self.runs[w.run], &self.blocks[w.run], &trajs[w.run]);
-            if let Some(v) = window_residuals(run, blocks, traj, model, w) {
+            if let Some(v) = per_run[w.run].of(w) {
                 for g in 0..GROUPS {
                     r[GROUPS * k + g] = v[g];
                 }
@@ -339,6 +341,8 @@ pub(crate) fn weights(
 /// What a fit ends with.
 pub(crate) struct Solution {
     pub values: Vec<f64>,
+    /// The Jacobian at `values` over the free parameters (unweighted).
+    pub jacobian: DMatrix<f64>,
     /// Covariance of the free parameters (in `free` order), scaled by the residuals'
     /// variance factor.
     pub covariance: DMatrix<f64>,
@@ -363,12 +367,33 @@ pub(crate) struct LmSettings {
     pub overlap: f64,
 }
 
+/// A Jacobian is reused while it predicts the residuals' change over the last step to
+/// this fraction (in the weighted norm): a step it gives is then off by about as much,
+/// which the next steps correct, where the robust weights' change between iterations
+/// already leaves ~0.6 of the error at each (a fresh forward-difference Jacobian itself
+/// predicts a step to ~1 %). On the bench's hour it spares 4 of the first fit's 7.
+const LINEAR_TOLERANCE: f64 = 0.1;
+
+/// Converged when no step moves a parameter by more than this fraction of its σ: a
+/// hundredth of what the data tell apart (at 10⁻³ the last fit spent 10 more
+/// iterations polishing digits the σ does not resolve).
+const STEP_TOLERANCE: f64 = 1e-2;
+
 /// Robust LM from `start` over the `free` parameters; the others stay as in `start`.
+///
+/// The Jacobian (one replay per parameter that moves R's trajectory) is taken afresh
+/// only when it no longer predicts the last step's change of the residuals to
+/// [`LINEAR_TOLERANCE`], when its step fails, or to confirm convergence: converged means
+/// that the step from the current values with a Jacobian taken there moves no parameter
+/// by more than [`STEP_TOLERANCE`] of its σ, the robust scales settled; that Jacobian
+/// gives the covariance. `known`: the Jacobian at `start` over `free`, when a fit that stopped
+/// there already took it.
 pub(crate) fn solve(
     problem: &Problem,
     start: &[f64],
     free: &[usize],
     s: &LmSettings,
+    known: Option<DMatrix<f64>>,
 ) -> Result<Solution> {
     let mut x = start.to_vec();
     let Some((mut r, mut trajs)) = problem.evaluate(&x) else {
@@ -381,61 +406,67 @@ pub(crate) fn solve(
     let mut iterations = 0;
     let mut scales = problem.scales(&r, s.scale_floor);
     let mut w = weights(&r, &problem.windows, &scales, s.loss);
-    while iterations < s.max_iterations && n > 0 {
-        iterations += 1;
-        let jac = problem.jacobian(&x, free, &r, &trajs)?;
+    let mut jac = match known {
+        Some(j) if j.shape() == (r.len(), n) => j,
+        _ => problem.jacobian(&x, free, &r, &trajs)?,
+    };
+    // Whether `jac` was taken at `x`.
+    let mut fresh = true;
+    let mut scales_settled = false;
+    while n > 0 && iterations < s.max_iterations {
         let jw = weighted_rows(&jac, &w);
         let a = jac.transpose() * &jw;
         let g = jw.transpose() * &r;
-        let cost = weighted_cost(&r, &w);
-        let mut accepted = None;
-        for _ in 0..12 {
-            let mut damped = a.clone();
-            for k in 0..n {
-                damped[(k, k)] += lambda * a[(k, k)].max(1e-12);
-            }
-            let Some(chol) = damped.cholesky() else {
-                lambda *= 10.0;
-                continue;
-            };
-            let step = chol.solve(&(-&g));
-            let mut trial = x.clone();
-            for (k, &j) in free.iter().enumerate() {
-                trial[j] += step[k];
-            }
-            match problem.evaluate(&trial) {
-                Some((rt, tt)) if weighted_cost(&rt, &w) < cost => {
-                    lambda = (lambda / 3.0).max(1e-9);
-                    accepted = Some((trial, rt, tt, step));
-                    break;
-                }
-                _ => lambda *= 4.0,
+        let sigmas = step_sigmas(&a);
+        if fresh && scales_settled {
+            let proposed = damped_step(&a, &g, lambda);
+            if proposed.is_some_and(|step| in_sigmas(&step, &sigmas) <= STEP_TOLERANCE) {
+                break;
             }
         }
-        let Some((trial, rt, tt, step)) = accepted else {
-            break;
+        let Some(Accepted {
+            values: trial,
+            residuals: rt,
+            trajectories: tt,
+            step,
+        }) = lm_step(problem, &x, free, &a, &g, &r, &w, &mut lambda)
+        else {
+            if fresh {
+                break;
+            }
+            // A stale Jacobian's step may fail where a fresh one's does not.
+            jac = problem.jacobian(&x, free, &r, &trajs)?;
+            fresh = true;
+            continue;
         };
+        iterations += 1;
+        let nonlinear = linear_error(&jac, &step, &r, &rt, &w);
         x = trial;
         r = rt;
         trajs = tt;
         let new_scales = problem.scales(&r, s.scale_floor);
-        let scales_settled = new_scales
+        scales_settled = new_scales
             .iter()
             .flatten()
             .zip(scales.iter().flatten())
             .all(|(a, b)| (a - b).abs() <= 1e-3 * b.max(1e-300));
         scales = new_scales;
         w = weights(&r, &problem.windows, &scales, s.loss);
-        // Converged when no step moves a parameter by more than 10⁻³ of its σ.
-        let small = a.clone().try_inverse().is_some_and(|inv| {
-            (0..n).all(|k| step[k].abs() <= 1e-3 * inv[(k, k)].abs().sqrt().max(1e-300))
-        });
-        if small && scales_settled {
-            break;
+        let size = in_sigmas(&step, &sigmas);
+        // A small step is confirmed (or not) from a Jacobian at the new values; the last
+        // iteration's gives the covariance.
+        if size <= STEP_TOLERANCE || nonlinear > LINEAR_TOLERANCE || iterations >= s.max_iterations
+        {
+            jac = problem.jacobian(&x, free, &r, &trajs)?;
+            fresh = true;
+        } else {
+            fresh = false;
         }
     }
-    // Covariance from the final weighted Jacobian.
-    let jac = problem.jacobian(&x, free, &r, &trajs)?;
+    // Covariance from the weighted Jacobian at the final values.
+    if !fresh {
+        jac = problem.jacobian(&x, free, &r, &trajs)?;
+    }
     let jw = weighted_rows(&jac, &w);
     let a = jac.transpose() * &jw;
     let m = r.len();
@@ -444,6 +475,7 @@ pub(crate) fn solve(
     let correlation = serial_correlation_factor(problem, &r, &scales);
     let covariance = pseudo_inverse(&a) * (variance_factor * s.overlap * correlation);
     Ok(Solution {
+        jacobian: jac,
         values: x,
         covariance,
         residuals: r,
@@ -454,6 +486,110 @@ pub(crate) fn solve(
         variance_factor,
         correlation_factor: correlation,
     })
+}
+
+/// The LM step for the normal equations `a`, gradient `g` (damping λ·diag(a), Marquardt's
+/// scaling); `None` if the damped matrix is not positive definite.
+fn damped_step(a: &DMatrix<f64>, g: &DVector<f64>, lambda: f64) -> Option<DVector<f64>> {
+    let mut damped = a.clone();
+    for k in 0..a.nrows() {
+        damped[(k, k)] += lambda * a[(k, k)].max(1e-12);
+    }
+    damped.cholesky().map(|chol| chol.solve(&(-g)))
+}
+
+/// A step LM took: the new values, their residuals and trajectories, and the step over
+/// the free parameters.
+struct Accepted {
+    values: Vec<f64>,
+    residuals: DVector<f64>,
+    trajectories: Vec<Trajectory>,
+    step: DVector<f64>,
+}
+
+/// The first damped step from `x` that lowers the weighted cost (at the weights `w`),
+/// λ raised until one does (at most 12 tries), lowered after; `None` if none does.
+#[allow(clippy::too_many_arguments)]
+fn lm_step(
+    problem: &Problem,
+    x: &[f64],
+    free: &[usize],
+    a: &DMatrix<f64>,
+    g: &DVector<f64>,
+    r: &DVector<f64>,
+    w: &DVector<f64>,
+    lambda: &mut f64,
+) -> Option<Accepted> {
+    let cost = weighted_cost(r, w);
+    for _ in 0..12 {
+        let Some(step) = damped_step(a, g, *lambda) else {
+            *lambda *= 10.0;
+            continue;
+        };
+        let mut trial = x.to_vec();
+        for (k, &j) in free.iter().enumerate() {
+            trial[j] += step[k];
+        }
+        match problem.evaluate(&trial) {
+            Some((rt, tt)) if weighted_cost(&rt, w) < cost => {
+                *lambda = (*lambda / 3.0).max(1e-9);
+                return Some(Accepted {
+                    values: trial,
+                    residuals: rt,
+                    trajectories: tt,
+                    step,
+                });
+            }
+            _ => *lambda *= 4.0,
+        }
+    }
+    None
+}
+
+/// How far `jac` is from predicting the change `r1 − r0` of the residuals over `step`:
+/// ‖√w (r1 − r0 − J·step)‖ / ‖√w J·step‖ (infinite if it predicts no change).
+fn linear_error(
+    jac: &DMatrix<f64>,
+    step: &DVector<f64>,
+    r0: &DVector<f64>,
+    r1: &DVector<f64>,
+    w: &DVector<f64>,
+) -> f64 {
+    let predicted = jac * step;
+    let (mut miss, mut norm) = (0.0, 0.0);
+    for i in 0..predicted.len() {
+        let e = r1[i] - r0[i] - predicted[i];
+        miss += w[i] * e * e;
+        norm += w[i] * predicted[i] * predicted[i];
+    }
+    if norm > 0.0 {
+        (miss / norm).sqrt()
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// Each parameter's σ scale from the normal matrix `a`, √(a⁻¹)_kk; `None` if `a` is singular.
+fn step_sigmas(a: &DMatrix<f64>) -> Option<Vec<f64>> {
+    let inv = a.clone().try_inverse()?;
+    Some(
+        (0..a.nrows())
+            .map(|k| inv[(k, k)].abs().sqrt().max(1e-300))
+            .collect(),
+    )
+}
+
+/// The largest |step_k| / σ_k; infinite without σ (a singular normal matrix never
+/// converges by the step's size).
+fn in_sigmas(step: &DVector<f64>, sigmas: &Option<Vec<f64>>) -> f64 {
+    match sigmas {
+        Some(sig) => step
+            .iter()
+            .zip(sig)
+            .map(|(d, s)| d.abs() / s)
+            .fold(0.0, f64::max),
+        None => f64::INFINITY,
+    }
 }
 
 /// (1 + ρ₁)/(1 − ρ₁) for the lag-one correlation ρ₁ of consecutive windows' scaled

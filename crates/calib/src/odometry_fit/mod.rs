@@ -39,8 +39,8 @@ pub use settings::OdometryFitSettings;
 
 use clock::search_time_offsets;
 use refusals::{
-    hold_refused, most_aligned, most_correlated, no_effect_reason, trajectory_uncertainty, turn_or,
-    Motion,
+    conditional_start, hold_refused, most_aligned, most_correlated, no_effect_reason,
+    trajectory_uncertainty, turn_or, Motion,
 };
 use report::report;
 use settings::check_settings;
@@ -299,7 +299,7 @@ pub fn calibrate_odometry(
         &mut start,
         &free,
         lm_settings.scale_floor,
-    );
+    )?;
     let (rs, ts) = match problem.evaluate(&start) {
         Some(e) => e,
         None => {
@@ -370,8 +370,9 @@ pub fn calibrate_odometry(
         }
     }
     hold_refused(&layout, &mut start, &free, &refused);
-    // Fit, refuse the least determined, fit again from the global stage's values (from
-    // the last fit's, an ill-determined parameter may have dragged the others far).
+    // Fit, refuse the least determined, fit again from the last fit's values with the
+    // refused one's drag on the others undone (`conditional_start`; from the global
+    // stage's values when the covariance says nothing of it).
     let global_start = start.clone();
     let mut researched = false;
     // The refusal passes judge σ, which a few iterations already give: they stop at
@@ -382,6 +383,8 @@ pub fn calibrate_odometry(
         ..lm_settings
     };
     let mut polished = false;
+    // The Jacobian at `start` when the last fit stopped there (the polish carries on).
+    let mut known_jacobian = None;
     let solution: Solution = loop {
         if free.is_empty() {
             let why = refused
@@ -398,6 +401,7 @@ pub fn calibrate_odometry(
             &start,
             &free,
             if polished { &lm_settings } else { &trial },
+            known_jacobian.take(),
         )?;
         let ratios: Vec<f64> = free
             .iter()
@@ -412,15 +416,17 @@ pub fn calibrate_odometry(
                 }
             })
             .collect();
-        let worst = (0..free.len())
+        let by_sigma = (0..free.len())
             .filter(|&k| ratios[k] > settings.determined_fraction)
-            .max_by_key(|&k| layout.params[free[k]].kind.refusal_priority())
-            .map(|k| (k, None))
-            .or_else(|| {
-                let u = trajectory_uncertainty(&problem, &s, &free);
+            .max_by_key(|&k| layout.params[free[k]].kind.refusal_priority());
+        let worst = match by_sigma {
+            Some(k) => Some((k, None)),
+            None => {
+                let u = trajectory_uncertainty(&problem, &s, &free)?;
                 u.worst_run(&ate_nominal)
                     .map(|(run, k)| (k, Some((run, u.rms_m[run]))))
-            });
+            }
+        };
         match worst {
             Some((k, Some((run, effect)))) => {
                 let p = &layout.params[free[k]];
@@ -437,7 +443,7 @@ pub fn calibrate_odometry(
                     ),
                     nominal: p.nominal,
                 });
-                start = global_start.clone();
+                start = conditional_start(&s, &free, k, p.nominal, &global_start);
                 free.remove(k);
                 hold_refused(&layout, &mut start, &free, &refused);
             }
@@ -466,13 +472,14 @@ pub fn calibrate_odometry(
                     reason: turn_or(p.kind, &motion, generic),
                     nominal: p.nominal,
                 });
-                start = global_start.clone();
+                start = conditional_start(&s, &free, k, p.nominal, &global_start);
                 free.remove(k);
                 hold_refused(&layout, &mut start, &free, &refused);
             }
             None if !polished && s.iterations >= trial.max_iterations => {
                 polished = true;
-                start = s.values.clone();
+                start = s.values;
+                known_jacobian = Some(s.jacobian);
             }
             None => {
                 // The clock offsets again, around the fitted values: a first search at

@@ -2,10 +2,11 @@
 //! effect, a combination of others, no turns), and how far the fit's uncertainty moves
 //! each run's trajectory.
 
-use super::lm::{Problem, Solution};
+use super::lm::{par_map, Problem, Solution};
 use super::params::{Kind, Layout, Model};
 use super::replay::{self, Trajectory};
 use super::report::RefusedParameter;
+use crate::error::Result;
 
 /// The refused parameters of `values` back at their nominal values; a refused wheelbase's
 /// change carried over to a free steering gain, whose ratio to it is what small angles
@@ -28,6 +29,35 @@ pub(super) fn hold_refused(
         }
         values[j] = layout.params[j].nominal;
     }
+}
+
+/// The values of fit `s` with `free[k]` held at `held` and the others moved by the
+/// Gauss–Newton step of removing it, x_l − C_lk/C_kk·(x_k − held): where the refit
+/// after a refusal starts (an ill-determined parameter's drag on the others undone to
+/// first order, instead of a whole fit again from the global stage). `fallback` when
+/// the covariance says nothing of k.
+pub(super) fn conditional_start(
+    s: &Solution,
+    free: &[usize],
+    k: usize,
+    held: f64,
+    fallback: &[f64],
+) -> Vec<f64> {
+    let c = &s.covariance;
+    let (ckk, dx) = (c[(k, k)], s.values[free[k]] - held);
+    if !(ckk.is_finite() && ckk > 0.0) {
+        return fallback.to_vec();
+    }
+    let mut v = s.values.clone();
+    for (l, &j) in free.iter().enumerate() {
+        let shift = c[(l, k)] / ckk * dx;
+        if !shift.is_finite() {
+            return fallback.to_vec();
+        }
+        v[j] -= shift;
+    }
+    v[free[k]] = held;
+    v
 }
 
 /// What the nominal odometry says the runs did.
@@ -146,12 +176,13 @@ impl TrajectoryUncertainty {
 /// The trajectory uncertainty of solution `s`: each free parameter stepped by its σ,
 /// the runs replayed, the tracked point's move at every truth sample after the rigid
 /// motion that best maps it back (a start pose is never determined), and
-/// C = covariance combined over the steps' moves.
+/// C = covariance combined over the steps' moves. The steps' replays are shared between
+/// the cores; a worker's panic is an error.
 pub(super) fn trajectory_uncertainty(
     problem: &Problem,
     s: &Solution,
     free: &[usize],
-) -> TrajectoryUncertainty {
+) -> Result<TrajectoryUncertainty> {
     let runs = problem.runs;
     let n = free.len();
     let base: Vec<Vec<(usize, [f64; 3])>> = match problem.model(&s.values) {
@@ -164,25 +195,27 @@ pub(super) fn trajectory_uncertainty(
         .map(|k| s.covariance[(k, k)].max(0.0).sqrt())
         .collect();
     // moves[k][run]: the aligned move of the tracked point per unit σ step, per sample.
-    let mut moves: Vec<Vec<Vec<[f64; 2]>>> = Vec::with_capacity(n);
-    for (k, &j) in free.iter().enumerate() {
+    let steps: Vec<usize> = (0..n).collect();
+    let moves: Vec<Vec<Vec<[f64; 2]>>> = par_map(&steps, |&k| {
+        let j = free[k];
         let mut v = s.values.clone();
         v[j] += sigmas[k];
-        let per_run = match problem.model(&v) {
+        match problem.model(&v) {
             Ok(model) if sigmas[k] > 0.0 => {
+                let moved;
                 let trajs = if problem.layout.params[j].kind.moves_trajectory() {
-                    problem.trajectories(&model)
+                    moved = problem.trajectories(&model);
+                    &moved
                 } else {
-                    s.trajectories.clone()
+                    &s.trajectories
                 };
                 (0..runs.len())
                     .map(|i| rigid_moves(&base[i], &raw_points(problem, &trajs[i], &model, i)))
                     .collect()
             }
             _ => vec![Vec::new(); runs.len()],
-        };
-        moves.push(per_run);
-    }
+        }
+    })?;
     let mut rms_m = vec![0.0; runs.len()];
     let mut marginal_m = vec![vec![0.0; n]; runs.len()];
     for run in 0..runs.len() {
@@ -206,7 +239,7 @@ pub(super) fn trajectory_uncertainty(
         }
         rms_m[run] = (var.max(0.0) / count).sqrt();
     }
-    TrajectoryUncertainty { rms_m, marginal_m }
+    Ok(TrajectoryUncertainty { rms_m, marginal_m })
 }
 
 /// The predicted tracked point at each truth sample of run `i` inside the replay.

@@ -283,9 +283,31 @@ pub(crate) fn window_residuals(
     w: &Window,
 ) -> Option<[f64; 3]> {
     let tau = model.time_offsets.get(w.run).copied().unwrap_or(0.0);
-    let predicted = |i: usize| {
-        at(blocks, traj, run.truth[i].time_s - tau).map(|(p, _)| tracked(p, model.tracker))
-    };
+    residuals_from(run, w, |i| {
+        predicted(run, blocks, traj, tau, model.tracker, i)
+    })
+}
+
+/// The tracked pose the replay `traj` predicts at truth sample `i` (its clock `tau` ahead
+/// of the log's); `None` outside the replay.
+fn predicted(
+    run: &RecordedRun,
+    blocks: &Blocks,
+    traj: &Trajectory,
+    tau: f64,
+    tracker: [f64; 3],
+    i: usize,
+) -> Option<[f64; 3]> {
+    at(blocks, traj, run.truth[i].time_s - tau).map(|(p, _)| tracked(p, tracker))
+}
+
+/// [`window_residuals`] of `w` from `predicted`, the tracked pose predicted at a truth
+/// sample.
+fn residuals_from(
+    run: &RecordedRun,
+    w: &Window,
+    mut predicted: impl FnMut(usize) -> Option<[f64; 3]>,
+) -> Option<[f64; 3]> {
     let (ta, tb) = (&run.truth[w.a], &run.truth[w.b]);
     let (qa, qb) = (predicted(w.a)?, predicted(w.b)?);
     if run.truth_has_heading {
@@ -308,6 +330,55 @@ pub(crate) fn window_residuals(
             e_pred[0] - e_true[0],
             e_pred[1] - e_true[1],
         ])
+    }
+}
+
+/// The windows' residuals of one run's replay, each truth sample's prediction computed
+/// once: the ladder's windows share their ends (a node ends a window at every level), and
+/// the look-up and the tracked point's rotation are most of a residual's cost. The same
+/// numbers as [`window_residuals`].
+pub(crate) struct RunResiduals<'a> {
+    run: &'a RecordedRun,
+    blocks: &'a Blocks,
+    traj: &'a Trajectory,
+    tau: f64,
+    tracker: [f64; 3],
+    /// Per truth sample: not yet predicted, or its prediction.
+    cache: Vec<Option<Option<[f64; 3]>>>,
+}
+
+impl<'a> RunResiduals<'a> {
+    /// For run number `index`, `run`, replayed as `traj` over `blocks` by `model`.
+    pub(crate) fn new(
+        index: usize,
+        run: &'a RecordedRun,
+        blocks: &'a Blocks,
+        traj: &'a Trajectory,
+        model: &Model,
+    ) -> Self {
+        RunResiduals {
+            run,
+            blocks,
+            traj,
+            tau: model.time_offsets.get(index).copied().unwrap_or(0.0),
+            tracker: model.tracker,
+            cache: vec![None; run.truth.len()],
+        }
+    }
+
+    /// The three residuals of window `w` (of this run), as [`window_residuals`].
+    pub(crate) fn of(&mut self, w: &Window) -> Option<[f64; 3]> {
+        let RunResiduals {
+            run,
+            blocks,
+            traj,
+            tau,
+            tracker,
+            cache,
+        } = self;
+        residuals_from(run, w, |i| {
+            *cache[i].get_or_insert_with(|| predicted(run, blocks, traj, *tau, *tracker, i))
+        })
     }
 }
 
