@@ -273,16 +273,15 @@ pub(super) fn search_time_offsets(
                 return f64::INFINITY;
             };
             let mut residuals = replay::RunResiduals::new(
-                run,
                 &problem.runs[run],
                 &problem.blocks[run],
                 &trajs[run],
-                &model,
+                model.time_offsets.get(run).copied().unwrap_or(0.0),
             );
             windows
                 .iter()
                 .map(|w| {
-                    residuals.of(w).map_or(0.0, |r| {
+                    residuals.of(w, model.tracker).map_or(0.0, |r| {
                         (0..GROUPS)
                             .map(|g| (r[g] / scales[w.level][g]).powi(2).ln_1p())
                             .sum::<f64>()

@@ -168,7 +168,14 @@ fn tracked_pose(
     if pose.is_empty() {
         return Some(trajs);
     }
-    let residuals = |v: &[f64]| problem.model(v).ok().map(|m| problem.residuals(&m, &trajs));
+    // The tracked pose leaves R's replay alone: one look-up of it serves every step.
+    let mut lookups = problem.lookups(&model, &trajs);
+    let mut residuals = |v: &[f64]| {
+        problem
+            .model(v)
+            .ok()
+            .map(|m| problem.residuals_with(&m, &mut lookups))
+    };
     let cauchy = super::lm::RobustLoss::Cauchy { c: 2.385 };
     for _ in 0..3 {
         let Some(r) = residuals(values) else {

@@ -123,12 +123,38 @@ impl Problem<'_> {
     /// The residual vector, three per window; a window whose end falls outside the
     /// replay (a time offset pushed it off the log) gives zeros.
     pub(crate) fn residuals(&self, model: &Model, trajs: &[Trajectory]) -> DVector<f64> {
+        let mut lookups = self.lookups(model, trajs);
+        self.residuals_with(model, &mut lookups)
+    }
+
+    /// Per run, the replay `trajs` to be looked up at the truth's samples (once each) at
+    /// `model`'s clock offsets.
+    pub(crate) fn lookups<'t>(
+        &'t self,
+        model: &Model,
+        trajs: &'t [Trajectory],
+    ) -> Vec<RunResiduals<'t>> {
+        (0..self.runs.len())
+            .map(|i| {
+                let tau = model.time_offsets.get(i).copied().unwrap_or(0.0);
+                RunResiduals::new(&self.runs[i], &self.blocks[i], &trajs[i], tau)
+            })
+            .collect()
+    }
+
+    /// [`Problem::residuals`] from `lookups` (of the trajectories `model` replays): those
+    /// made at a clock offset other than `model`'s are made again.
+    pub(crate) fn residuals_with(
+        &self,
+        model: &Model,
+        lookups: &mut [RunResiduals],
+    ) -> DVector<f64> {
+        for (i, l) in lookups.iter_mut().enumerate() {
+            l.retime(model.time_offsets.get(i).copied().unwrap_or(0.0));
+        }
         let mut r = DVector::zeros(GROUPS * self.windows.len());
-        let mut per_run: Vec<RunResiduals> = (0..self.runs.len())
-            .map(|i| RunResiduals::new(i, &self.runs[i], &self.blocks[i], &trajs[i], model))
-            .collect();
         for (k, w) in self.windows.iter().enumerate() {
-            if let Some(v) = per_run[w.run].of(w) {
+            if let Some(v) = lookups[w.run].of(w, model.tracker) {
                 for g in 0..GROUPS {
                     r[GROUPS * k + g] = v[g];
                 }

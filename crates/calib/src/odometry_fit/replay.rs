@@ -263,6 +263,11 @@ pub(crate) fn at(blocks: &Blocks, traj: &Trajectory, time: f64) -> Option<([f64;
 /// tracked pose's yaw relative to the body, rad).
 pub(crate) fn tracked(p: [f64; 3], tracker: [f64; 3]) -> [f64; 3] {
     let (s, c) = p[2].sin_cos();
+    tracked_at(p, s, c, tracker)
+}
+
+/// [`tracked`] with the heading's sine `s` and cosine `c` known.
+fn tracked_at(p: [f64; 3], s: f64, c: f64, tracker: [f64; 3]) -> [f64; 3] {
     [
         p[0] + c * tracker[0] - s * tracker[1],
         p[1] + s * tracker[0] + c * tracker[1],
@@ -333,51 +338,68 @@ fn residuals_from(
     }
 }
 
-/// The windows' residuals of one run's replay, each truth sample's prediction computed
-/// once: the ladder's windows share their ends (a node ends a window at every level), and
-/// the look-up and the tracked point's rotation are most of a residual's cost. The same
-/// numbers as [`window_residuals`].
+/// The windows' residuals of one run's replay, each truth sample looked up once: the
+/// ladder's windows share their ends (a node ends a window at every level), and the
+/// look-up and the heading's sine and cosine are most of a residual's cost. R's pose is
+/// kept, not the tracked point's, so that the look-ups serve every tracker (the global
+/// stage's tracked-pose steps). The same numbers as [`window_residuals`].
 pub(crate) struct RunResiduals<'a> {
     run: &'a RecordedRun,
     blocks: &'a Blocks,
     traj: &'a Trajectory,
+    /// The truth's clock offset the look-ups are for.
     tau: f64,
-    tracker: [f64; 3],
-    /// Per truth sample: not yet predicted, or its prediction.
-    cache: Vec<Option<Option<[f64; 3]>>>,
+    /// Per truth sample: not yet looked up, or what the look-up found.
+    cache: Vec<Option<LookedUp>>,
 }
 
+/// R's pose at a truth sample with its heading's sine and cosine; `None` outside the
+/// replay.
+type LookedUp = Option<([f64; 3], f64, f64)>;
+
 impl<'a> RunResiduals<'a> {
-    /// For run number `index`, `run`, replayed as `traj` over `blocks` by `model`.
+    /// For `run` replayed as `traj` over `blocks`, its truth's clock `tau` ahead.
     pub(crate) fn new(
-        index: usize,
         run: &'a RecordedRun,
         blocks: &'a Blocks,
         traj: &'a Trajectory,
-        model: &Model,
+        tau: f64,
     ) -> Self {
         RunResiduals {
             run,
             blocks,
             traj,
-            tau: model.time_offsets.get(index).copied().unwrap_or(0.0),
-            tracker: model.tracker,
+            tau,
             cache: vec![None; run.truth.len()],
         }
     }
 
-    /// The three residuals of window `w` (of this run), as [`window_residuals`].
-    pub(crate) fn of(&mut self, w: &Window) -> Option<[f64; 3]> {
+    /// The look-ups made for the clock offset `tau` (forgotten if they were for another).
+    pub(crate) fn retime(&mut self, tau: f64) {
+        if tau.to_bits() != self.tau.to_bits() {
+            self.tau = tau;
+            self.cache.iter_mut().for_each(|c| *c = None);
+        }
+    }
+
+    /// The three residuals of window `w` (of this run) for the tracked pose `tracker`, as
+    /// [`window_residuals`].
+    pub(crate) fn of(&mut self, w: &Window, tracker: [f64; 3]) -> Option<[f64; 3]> {
         let RunResiduals {
             run,
             blocks,
             traj,
             tau,
-            tracker,
             cache,
         } = self;
         residuals_from(run, w, |i| {
-            *cache[i].get_or_insert_with(|| predicted(run, blocks, traj, *tau, *tracker, i))
+            let looked_up = *cache[i].get_or_insert_with(|| {
+                at(blocks, traj, run.truth[i].time_s - *tau).map(|(p, _)| {
+                    let (s, c) = p[2].sin_cos();
+                    (p, s, c)
+                })
+            });
+            looked_up.map(|(p, s, c)| tracked_at(p, s, c, tracker))
         })
     }
 }
