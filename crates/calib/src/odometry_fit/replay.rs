@@ -263,6 +263,11 @@ pub(crate) fn at(blocks: &Blocks, traj: &Trajectory, time: f64) -> Option<([f64;
 /// tracked pose's yaw relative to the body, rad).
 pub(crate) fn tracked(p: [f64; 3], tracker: [f64; 3]) -> [f64; 3] {
     let (s, c) = p[2].sin_cos();
+    tracked_at(p, s, c, tracker)
+}
+
+/// [`tracked`] with the heading's sine `s` and cosine `c` known.
+fn tracked_at(p: [f64; 3], s: f64, c: f64, tracker: [f64; 3]) -> [f64; 3] {
     [
         p[0] + c * tracker[0] - s * tracker[1],
         p[1] + s * tracker[0] + c * tracker[1],
@@ -283,9 +288,31 @@ pub(crate) fn window_residuals(
     w: &Window,
 ) -> Option<[f64; 3]> {
     let tau = model.time_offsets.get(w.run).copied().unwrap_or(0.0);
-    let predicted = |i: usize| {
-        at(blocks, traj, run.truth[i].time_s - tau).map(|(p, _)| tracked(p, model.tracker))
-    };
+    residuals_from(run, w, |i| {
+        predicted(run, blocks, traj, tau, model.tracker, i)
+    })
+}
+
+/// The tracked pose the replay `traj` predicts at truth sample `i` (its clock `tau` ahead
+/// of the log's); `None` outside the replay.
+fn predicted(
+    run: &RecordedRun,
+    blocks: &Blocks,
+    traj: &Trajectory,
+    tau: f64,
+    tracker: [f64; 3],
+    i: usize,
+) -> Option<[f64; 3]> {
+    at(blocks, traj, run.truth[i].time_s - tau).map(|(p, _)| tracked(p, tracker))
+}
+
+/// [`window_residuals`] of `w` from `predicted`, the tracked pose predicted at a truth
+/// sample.
+fn residuals_from(
+    run: &RecordedRun,
+    w: &Window,
+    mut predicted: impl FnMut(usize) -> Option<[f64; 3]>,
+) -> Option<[f64; 3]> {
     let (ta, tb) = (&run.truth[w.a], &run.truth[w.b]);
     let (qa, qb) = (predicted(w.a)?, predicted(w.b)?);
     if run.truth_has_heading {
@@ -308,6 +335,72 @@ pub(crate) fn window_residuals(
             e_pred[0] - e_true[0],
             e_pred[1] - e_true[1],
         ])
+    }
+}
+
+/// The windows' residuals of one run's replay, each truth sample looked up once: the
+/// ladder's windows share their ends (a node ends a window at every level), and the
+/// look-up and the heading's sine and cosine are most of a residual's cost. R's pose is
+/// kept, not the tracked point's, so that the look-ups serve every tracker (the global
+/// stage's tracked-pose steps). The same numbers as [`window_residuals`].
+pub(crate) struct RunResiduals<'a> {
+    run: &'a RecordedRun,
+    blocks: &'a Blocks,
+    traj: &'a Trajectory,
+    /// The truth's clock offset the look-ups are for.
+    tau: f64,
+    /// Per truth sample: not yet looked up, or what the look-up found.
+    cache: Vec<Option<LookedUp>>,
+}
+
+/// R's pose at a truth sample with its heading's sine and cosine; `None` outside the
+/// replay.
+type LookedUp = Option<([f64; 3], f64, f64)>;
+
+impl<'a> RunResiduals<'a> {
+    /// For `run` replayed as `traj` over `blocks`, its truth's clock `tau` ahead.
+    pub(crate) fn new(
+        run: &'a RecordedRun,
+        blocks: &'a Blocks,
+        traj: &'a Trajectory,
+        tau: f64,
+    ) -> Self {
+        RunResiduals {
+            run,
+            blocks,
+            traj,
+            tau,
+            cache: vec![None; run.truth.len()],
+        }
+    }
+
+    /// The look-ups made for the clock offset `tau` (forgotten if they were for another).
+    pub(crate) fn retime(&mut self, tau: f64) {
+        if tau.to_bits() != self.tau.to_bits() {
+            self.tau = tau;
+            self.cache.iter_mut().for_each(|c| *c = None);
+        }
+    }
+
+    /// The three residuals of window `w` (of this run) for the tracked pose `tracker`, as
+    /// [`window_residuals`].
+    pub(crate) fn of(&mut self, w: &Window, tracker: [f64; 3]) -> Option<[f64; 3]> {
+        let RunResiduals {
+            run,
+            blocks,
+            traj,
+            tau,
+            cache,
+        } = self;
+        residuals_from(run, w, |i| {
+            let looked_up = *cache[i].get_or_insert_with(|| {
+                at(blocks, traj, run.truth[i].time_s - *tau).map(|(p, _)| {
+                    let (s, c) = p[2].sin_cos();
+                    (p, s, c)
+                })
+            });
+            looked_up.map(|(p, s, c)| tracked_at(p, s, c, tracker))
+        })
     }
 }
 
