@@ -4,8 +4,8 @@
 #
 #   scripts/filterpy-compare.sh [MINUTES]      (default 2 minutes of 500 Hz frames)
 #
-# Creates a virtual environment under target/filterpy-venv (pip install filterpy numpy
-# from PyPI, once), writes the input with the `filterpy_input` example
+# Creates a virtual environment under target/filterpy-venv (pip install filterpy==1.4.5
+# numpy from PyPI, once), writes the input with the `filterpy_input` example
 # (crates/filter/examples/filterpy_input.rs) and runs scripts/filterpy_ekf.py on it. The
 # Rust figure covers the whole estimator on the raw frames (encoder unwrapping and the
 # least-squares odometry included); FilterPy is handed those precomputed, so the ratio
@@ -16,7 +16,7 @@ minutes="${1:-2}"
 venv=target/filterpy-venv
 if [ ! -x "$venv/bin/python" ]; then
     python3 -m venv "$venv"
-    "$venv/bin/pip" install --quiet filterpy numpy
+    "$venv/bin/pip" install --quiet filterpy==1.4.5 numpy
 fi
 mkdir -p target/filterpy
 cargo build --quiet --release -p odocab-filter --example filterpy_input

@@ -83,6 +83,15 @@ def estimate(
     """The estimator's estimate of every frame, as ``odocab replay`` runs it:
     ``time_s`` (n,), ``pose`` (n, 3: x, y, θ), ``covariance`` (n, 3, 3) or None."""
 
+def ekf_inputs(run: Run, calibration: Optional[str] = None) -> dict[str, Any]:
+    """What ``ekf``'s front end hands its filter for every frame, with the setup
+    ``estimate(run, "ekf", calibration)`` uses, and the filter's constants: the input of
+    a reimplementation of its filter model (``scripts/filterpy_ekf.py``). Arrays
+    ``time_s``, ``dt_s``, ``has_odometry``, ``ds_m``, ``dtheta_rad``, ``yaw_from_wheels``,
+    ``beta_rad``, ``curvature_per_m``, ``rate_rad_s`` and ``compass_rad`` (NaN: none),
+    ``quiet_frames``, ``quantum_counts``, ``has_fix``, ``trig`` (n, wheels, 2: each wheel's
+    sin δ, cos δ); ``constants``, a dict of floats."""
+
 def calibrate_odometry(
     runs: Sequence[_Path],
     config: Optional[str] = None,

@@ -46,6 +46,7 @@ fn _odocab(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run::read_run, m)?)?;
     m.add_function(wrap_pyfunction!(run::read_recording, m)?)?;
     m.add_function(wrap_pyfunction!(run::estimate, m)?)?;
+    m.add_function(wrap_pyfunction!(run::ekf_inputs, m)?)?;
     m.add_function(wrap_pyfunction!(jobs::calibrate_odometry, m)?)?;
     m.add_function(wrap_pyfunction!(jobs::calibrate_gyro, m)?)?;
     m.add_function(wrap_pyfunction!(jobs::allan, m)?)?;

@@ -264,3 +264,76 @@ pub fn estimate<'py>(
     }
     Ok(d)
 }
+
+/// What `ekf`'s front end hands its filter for every frame of `run`, and every constant
+/// of the filter, with the setup `estimate(run, "ekf", calibration)` uses: the input of
+/// a reimplementation of its filter model (FilterPy's, `tests/test_filterpy.py`).
+/// A dict of per-frame arrays (`time_s`, `dt_s`, `has_odometry`, `ds_m`, `dtheta_rad`,
+/// `yaw_from_wheels`, `beta_rad`, `curvature_per_m`, `rate_rad_s`, `compass_rad`,
+/// `quiet_frames`, `quantum_counts`, `has_fix`; `trig` (n, wheels, 2): each wheel's
+/// (sin δ, cos δ)) and `constants`, a dict of floats.
+#[pyfunction]
+#[pyo3(signature = (run, calibration=None))]
+pub fn ekf_inputs<'py>(
+    py: Python<'py>,
+    run: &Bound<'py, Run>,
+    calibration: Option<String>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let recording = &run.get().recording;
+    let wheels = recording.header.vehicle.wheels().len();
+    let (constants, frames) = py
+        .detach(|| {
+            let setup = setups(&["ekf".to_string()], calibration.as_deref(), recording)?;
+            let ekf = odocab_filter::Ekf::new(&setup[0].calibration, setup[0].start)?;
+            let frames = ekf.model_input(&recording.frames)?;
+            Ok::<_, anyhow::Error>((ekf.model_constants(), frames))
+        })
+        .map_err(py_error)?;
+    let col = |g: &dyn Fn(&odocab_filter::ekf::ModelFrame) -> f64| -> Vec<f64> {
+        frames.iter().map(g).collect()
+    };
+    let flag = |g: &dyn Fn(&odocab_filter::ekf::ModelFrame) -> bool| -> Vec<bool> {
+        frames.iter().map(g).collect()
+    };
+    let d = table(
+        py,
+        vec![
+            ("time_s", col(&|f| f.time_s)),
+            ("dt_s", col(&|f| f.dt_s)),
+            ("ds_m", col(&|f| f.odometry.map_or(0.0, |w| w.increment.ds))),
+            (
+                "dtheta_rad",
+                col(&|f| f.odometry.map_or(0.0, |w| w.increment.dtheta)),
+            ),
+            ("beta_rad", col(&|f| f.geometry.beta)),
+            ("curvature_per_m", col(&|f| f.curvature_per_m)),
+            ("rate_rad_s", col(&|f| f.rate_rad_s.unwrap_or(f64::NAN))),
+            ("compass_rad", col(&|f| f.compass_rad.unwrap_or(f64::NAN))),
+            ("quiet_frames", col(&|f| f64::from(f.quiet_frames))),
+            ("quantum_counts", col(&|f| f.quantum_counts)),
+        ],
+    )?;
+    for (name, values) in [
+        ("has_odometry", flag(&|f| f.odometry.is_some())),
+        (
+            "yaw_from_wheels",
+            flag(&|f| f.odometry.is_some_and(|w| w.yaw_from_wheels)),
+        ),
+        ("has_fix", flag(&|f| f.has_fix)),
+    ] {
+        d.set_item(name, numpy::PyArray1::from_vec(py, values))?;
+    }
+    let trig: Vec<f64> = frames
+        .iter()
+        .flat_map(|f| f.geometry.trig[..wheels].iter().flat_map(|&(s, c)| [s, c]))
+        .collect();
+    let trig = numpy::ndarray::Array3::from_shape_vec((frames.len(), wheels, 2), trig)
+        .map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))?;
+    d.set_item("trig", numpy::IntoPyArray::into_pyarray(trig, py))?;
+    let c = PyDict::new(py);
+    for (k, v) in constants {
+        c.set_item(k, v)?;
+    }
+    d.set_item("constants", c)?;
+    Ok(d)
+}

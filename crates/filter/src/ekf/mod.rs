@@ -27,11 +27,13 @@
 
 mod adaptive_noise;
 mod blind;
+mod model_input;
 mod settings;
 mod shape;
 mod steps;
 
 pub use adaptive_noise::{LearntNoise, NoiseLearning, NoiseScale};
+pub use model_input::ModelFrame;
 pub use settings::EkfSettings;
 
 use crate::calibration::{Calibration, FixPrior};
