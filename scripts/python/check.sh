@@ -2,8 +2,9 @@
 # The Python module's check: the wheel built once with maturin (the dev profile, in the
 # workspace's target dir, so `cargo test`'s compiled dependencies are reused), installed
 # into a venv, then pytest on python/tests: the API on the simulator, bad input, ate
-# against evo's APE in process, a campaign's shards on a Dask LocalCluster. The venv is
-# the evo check's (evo, numpy and scipy installed once; $ODOCAB_PY_VENV for another).
+# against evo's APE in process, FilterPy's EKF on ekf's filter model against estimate in
+# process, a campaign's shards on a Dask LocalCluster. The venv is the evo check's (evo,
+# numpy and scipy installed once; $ODOCAB_PY_VENV for another).
 # Prints one `test result:` line with pytest's counts; the wheel's build time and
 # pytest's on stderr.
 #
@@ -28,9 +29,10 @@ trap finish EXIT
 if [ ! -x "$venv/bin/python" ]; then
     python3 -m venv "$venv"
 fi
-# Pinned: the versions this check was written against (evo, numpy, scipy as the evo check).
+# Pinned: the versions this check was written against (evo, numpy, scipy as the evo check;
+# filterpy 1.4.5 is FilterPy's last release).
 "$venv/bin/pip" install --quiet --disable-pip-version-check \
-    evo==1.38.1 numpy==2.4.6 scipy==1.17.1 \
+    evo==1.38.1 numpy==2.4.6 scipy==1.17.1 filterpy==1.4.5 \
     maturin==1.16.0 pytest==9.2.0 "dask[distributed]==2026.11.0"
 
 cd "$root"
