@@ -83,8 +83,8 @@ POSE_ATOL = 1e-10  # m and rad
 COV_RTOL = 1e-10
 
 
-# The first 6 s of circles50 (3000 frames): FilterPy takes about 0.4 ms a frame here,
-# 1-2 s for these against 10-15 s for the whole run. ekf is a filter (each frame's
+# The first 6 s of circles50 (3000 frames): FilterPy takes 0.5-0.8 ms a frame on this
+# shared machine, 1.5-2.5 s for these against 15 s for the whole run. ekf is a filter (each frame's
 # estimate depends on the frames up to it alone), so the run's first frames are compared
 # exactly as a run that ends there would be.
 FRAMES = 3000
