@@ -289,10 +289,10 @@ pub fn ekf_inputs<'py>(
             Ok::<_, anyhow::Error>((ekf.model_constants(), frames))
         })
         .map_err(py_error)?;
-    let col = |g: &dyn Fn(&odocab_filter::ekf::ModelFrame) -> f64| -> Vec<f64> {
+    let col = |g: &dyn Fn(&odocab_filter::ekf::model_input::ModelFrame) -> f64| -> Vec<f64> {
         frames.iter().map(g).collect()
     };
-    let flag = |g: &dyn Fn(&odocab_filter::ekf::ModelFrame) -> bool| -> Vec<bool> {
+    let flag = |g: &dyn Fn(&odocab_filter::ekf::model_input::ModelFrame) -> bool| -> Vec<bool> {
         frames.iter().map(g).collect()
     };
     let d = table(

@@ -27,13 +27,12 @@
 
 mod adaptive_noise;
 mod blind;
-mod model_input;
+pub mod model_input;
 mod settings;
 mod shape;
 mod steps;
 
 pub use adaptive_noise::{LearntNoise, NoiseLearning, NoiseScale};
-pub use model_input::ModelFrame;
 pub use settings::EkfSettings;
 
 use crate::calibration::{Calibration, FixPrior};
