@@ -170,18 +170,52 @@ fn explore<A: Checkable>(a: &A) -> Graph<A::State> {
 }
 
 impl<S: Copy + Ord> Graph<S> {
-    /// The states reachable from `from` through edges whose event set passes `allowed`.
-    fn reachable(&self, from: S, allowed: impl Fn(Events) -> bool) -> BTreeSet<S> {
-        let mut seen = BTreeSet::from([from]);
-        let mut stack = vec![from];
-        while let Some(s) = stack.pop() {
-            for &(e, t) in self.edges.get(&s).into_iter().flatten() {
-                if allowed(e) && seen.insert(t) {
-                    stack.push(t);
+    /// Which states (by their index in `order`) hold, over the edges whose event set
+    /// passes `allowed`: `from` holds if `target(from, to)` for one of its edges, or if
+    /// `through(from, to)` and `to` holds. One backward pass over the graph
+    /// (each edge once), where asking every state for its reachable set was quadratic in
+    /// the states: `config/procedures/hour.toml` (twenty steps) took over 10 s to verify
+    /// in the fuzz build, a libFuzzer timeout.
+    fn reaching(
+        &self,
+        allowed: impl Fn(Events) -> bool,
+        target: impl Fn(usize, usize) -> bool,
+        through: impl Fn(usize, usize) -> bool,
+    ) -> Vec<bool> {
+        let index: BTreeMap<S, usize> = self
+            .order
+            .iter()
+            .enumerate()
+            .map(|(i, &s)| (s, i))
+            .collect();
+        let mut good = vec![false; self.order.len()];
+        let mut back: Vec<Vec<usize>> = vec![Vec::new(); self.order.len()];
+        let mut queue = VecDeque::new();
+        for (i, s) in self.order.iter().enumerate() {
+            for &(e, t) in self.edges.get(s).into_iter().flatten() {
+                let Some(&j) = index.get(&t) else { continue };
+                if !allowed(e) {
+                    continue;
+                }
+                if target(i, j) {
+                    if !good[i] {
+                        good[i] = true;
+                        queue.push_back(i);
+                    }
+                } else if through(i, j) {
+                    back[j].push(i);
                 }
             }
         }
-        seen
+        while let Some(j) = queue.pop_front() {
+            for &i in &back[j] {
+                if !good[i] {
+                    good[i] = true;
+                    queue.push_back(i);
+                }
+            }
+        }
+        good
     }
 
     fn trace(&self, to: S, describe: impl Fn(S) -> String) -> Vec<String> {
@@ -206,18 +240,34 @@ pub fn check<A: Checkable>(a: &A) -> Verdict {
     let first_failing =
         |pred: &dyn Fn(A::State) -> bool| g.order.iter().copied().find(|&s| !pred(s));
 
-    let deadlock = first_failing(&|s| {
-        a.ended(s)
-            || g.reachable(s, ordinary)
-                .iter()
-                .any(|&t| a.position(t) != a.position(s))
-    });
+    // A state has no deadlock if ordinary events take it to another position: through
+    // states of its own position, to one with an ordinary edge out of that position.
+    let position: Vec<String> = g.order.iter().map(|&s| a.position(s)).collect();
+    let moves = g.reaching(
+        ordinary,
+        |i, j| position[i] != position[j],
+        |i, j| position[i] == position[j],
+    );
+    let deadlock = g
+        .order
+        .iter()
+        .enumerate()
+        .find(|&(i, &s)| !a.ended(s) && !moves[i])
+        .map(|(_, &s)| s);
     checks.push(verdict(
         "no_deadlock",
         deadlock.map(|s| g.trace(s, describe)),
     ));
 
-    let stuck = first_failing(&|s| g.reachable(s, calm).iter().any(|&t| a.ended(t)));
+    // A state always ends if it has ended or calm events lead it to an end.
+    let ended: Vec<bool> = g.order.iter().map(|&s| a.ended(s)).collect();
+    let ends = g.reaching(calm, |_, j| ended[j], |_, _| true);
+    let stuck = g
+        .order
+        .iter()
+        .enumerate()
+        .find(|&(i, _)| !ended[i] && !ends[i])
+        .map(|(_, &s)| s);
     checks.push(verdict("always_ends", stuck.map(|s| g.trace(s, describe))));
 
     let mut fatal = None;
