@@ -299,6 +299,25 @@ fn encoding_then_decoding_gives_the_values_back() {
     assert!(e.contains("outside its range"), "{e}");
 }
 
+/// fuzz/corpus/dbc_decode/crash-u64-above-2p63: an unsigned 64-bit signal's raw
+/// value of 2⁶³ or more went through i64 and saturated to 2⁶³ − 1.
+#[test]
+fn a_64_bit_unsigned_signal_encodes_above_2_63_and_refuses_2_64() {
+    let dbc = Dbc::from_file(data("mixed.dbc")).unwrap();
+    let m = dbc.messages().iter().find(|m| m.name == "EXT").unwrap();
+    let big = m.signal("Big").unwrap();
+    // 0xF55B_0000_0000_0000, a multiple of 2¹¹: exact in f64.
+    let raw: u64 = 0xF55B_0000_0000_0000;
+    let f = m.encode(None, &[(big, raw as f64)]).unwrap();
+    assert_eq!(f.data(), [0xF5, 0x5B, 0, 0, 0, 0, 0, 0]);
+    let back = m.signals[big].decode(f.data()).unwrap();
+    assert_eq!(back.raw, i128::from(raw));
+    assert_eq!(m.signals[big].raw_of(2f64.powi(63)), Ok(1 << 63));
+    // 2⁶⁴ is one past the range (2⁶⁴ − 1 rounds to it in f64): refused, not saturated.
+    let e = m.encode(None, &[(big, 2f64.powi(64))]).unwrap_err();
+    assert!(e.contains("outside its range"), "{e}");
+}
+
 #[test]
 fn a_candump_log_reads_as_a_run_through_a_can_mapping() {
     let mapping = Mapping::from_file(data("run.toml")).unwrap();

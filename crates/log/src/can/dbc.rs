@@ -101,20 +101,18 @@ impl Signal {
     pub fn raw_of(&self, physical: f64) -> std::result::Result<u64, String> {
         let r = ((physical - self.offset) / self.factor).round();
         let size = self.layout.size;
-        let (lo, hi) = if self.signed {
-            (
-                -(2f64.powi(size as i32 - 1)),
-                2f64.powi(size as i32 - 1) - 1.0,
-            )
+        // The range is [lo, end): powers of two, exact in f64 where 2⁶⁴ − 1 is not.
+        let (lo, end) = if self.signed {
+            (-(2f64.powi(size as i32 - 1)), 2f64.powi(size as i32 - 1))
         } else {
-            (0.0, 2f64.powi(size as i32) - 1.0)
+            (0.0, 2f64.powi(size as i32))
         };
-        if !r.is_finite() || r < lo || r > hi {
+        if !r.is_finite() || r < lo || r >= end {
             return Err(format!(
                 "signal {}: {physical} is outside its range ({} … {})",
                 self.name,
                 lo * self.factor + self.offset,
-                hi * self.factor + self.offset
+                (end - 1.0) * self.factor + self.offset
             ));
         }
         let mask = if size == 64 {
@@ -122,7 +120,10 @@ impl Signal {
         } else {
             (1 << size) - 1
         };
-        Ok((r as i64 as u64) & mask)
+        // In range, both casts are exact: through i64 a raw value of 2⁶³ or more would
+        // saturate, so an unsigned one goes straight to u64.
+        let bits = if self.signed { r as i64 as u64 } else { r as u64 };
+        Ok(bits & mask)
     }
 }
 
