@@ -366,6 +366,51 @@ fn a_chunk_that_claims_a_huge_size_is_refused_not_allocated() {
     std::fs::remove_file(&path).ok();
 }
 
+/// fuzz/corpus/mcap/crash-attachment-past-its-record: an attachment whose fields
+/// leave no room for its CRC made `mcap`'s parser slice out of bounds (a panic); an
+/// attachment that fits still passes.
+#[test]
+fn an_attachment_running_past_its_record_is_refused_not_a_panic() {
+    let path = temp("attachment");
+    // Magic, opcode 0x09, the body's length, then two times, an empty name and media
+    // type, a data length of 0, and 1 byte where the CRC needs 4: mcap's parser reads
+    // the fields, then sliced body[32..29].
+    let mut bytes = mcap::MAGIC.to_vec();
+    let mut body = vec![0u8; 16 + 4 + 4 + 8];
+    body.push(b'r');
+    bytes.push(0x09);
+    bytes.extend((body.len() as u64).to_le_bytes());
+    bytes.extend(&body);
+    std::fs::write(&path, &bytes).expect("written");
+    let e = message(read_recording(&path, ReadMode::Strict).expect_err("cut short"));
+    assert!(
+        e.contains("byte 8: bad record: an attachment's fields run past its 33 bytes")
+            && e.lines().count() == 1,
+        "{e}"
+    );
+    // Salvaged, nothing comes before it: not a recording either.
+    let e = message(read_recording(&path, ReadMode::Salvage).expect_err("nothing kept"));
+    assert!(e.lines().count() == 1, "{e}");
+    // A whole attachment in a foreign file reads past it, to the missing metadata.
+    let mut w = mcap::Writer::new(std::io::BufWriter::new(
+        std::fs::File::create(&path).expect("created"),
+    ))
+    .expect("writer");
+    w.attach(&mcap::Attachment {
+        log_time: 1,
+        create_time: 2,
+        name: "calibration.toml".into(),
+        media_type: "text/plain".into(),
+        data: std::borrow::Cow::Borrowed(b"[gyro]\n"),
+    })
+    .expect("attached");
+    w.finish().expect("finished");
+    drop(w);
+    let e = message(read_recording(&path, ReadMode::Strict).expect_err("foreign"));
+    assert!(e.contains("not an odocab recording"), "{e}");
+    std::fs::remove_file(&path).ok();
+}
+
 #[test]
 fn empty_and_foreign_files_are_refused_in_one_line() {
     let path = temp("empty");

@@ -113,9 +113,42 @@ fn check_chunk_records(
                 left - 9
             ));
         }
+        check_attachment(plain[at], &plain[at + 9..at + 9 + len as usize])
+            .map_err(|e| format!("bad chunk: {e}"))?;
         at += 9 + len as usize;
     }
     Ok(())
+}
+
+/// Refuses an attachment record (opcode 0x09) whose fields (two times, a name, a media
+/// type, a data length) leave no room for its CRC's 4 bytes: `mcap`'s parser slices
+/// the body by them and panics on one that runs past the record. Other records pass.
+fn check_attachment(op: u8, body: &[u8]) -> std::result::Result<(), String> {
+    if op != mcap::records::op::ATTACHMENT {
+        return Ok(());
+    }
+    let short = || {
+        format!(
+            "bad record: an attachment's fields run past its {} bytes",
+            body.len()
+        )
+    };
+    // log_time and create_time, then each string's u32 length and bytes.
+    let mut at = 16usize;
+    for _ in 0..2 {
+        let len4: [u8; 4] = body
+            .get(at..at + 4)
+            .and_then(|b| b.try_into().ok())
+            .ok_or_else(short)?;
+        at = at
+            .checked_add(4 + u32::from_le_bytes(len4) as usize)
+            .ok_or_else(short)?;
+    }
+    // The data's u64 length, then (the data, checked by `mcap`) the CRC.
+    match at.checked_add(8 + 4) {
+        Some(end) if end <= body.len() => Ok(()),
+        _ => Err(short()),
+    }
 }
 
 enum Step {
@@ -164,6 +197,7 @@ impl State {
         }
         let body = &rest[9..9 + len as usize];
         let next = offset + 9 + len as usize;
+        check_attachment(op, body)?;
         let record = mcap::read::parse_record(op, body).map_err(|e| format!("bad record: {e}"))?;
         let mut pending = Pending::default();
         match record {
