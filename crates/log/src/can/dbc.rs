@@ -122,7 +122,11 @@ impl Signal {
         };
         // In range, both casts are exact: through i64 a raw value of 2⁶³ or more would
         // saturate, so an unsigned one goes straight to u64.
-        let bits = if self.signed { r as i64 as u64 } else { r as u64 };
+        let bits = if self.signed {
+            r as i64 as u64
+        } else {
+            r as u64
+        };
         Ok(bits & mask)
     }
 }
