@@ -252,9 +252,16 @@ fn odometry_norm2(blocks: &Blocks, traj: &Trajectory, dt: f64) -> f64 {
         .sum()
 }
 
-/// Each free clock offset set to the minimum over a grid (nominal ± 0.5 s by 10 ms,
-/// then ± 10 ms by 1 ms) of the Cauchy cost Σ ln(1 + (r/σ_g)²) of its run's windows,
-/// the other parameters as in `values`.
+/// The clock-offset search's grids, coarse to fine, each around the last one's best:
+/// (half-width, step), s. A shift τ − τ* moves every window's ends by their speeds
+/// times it, so each window's residual, and the cost, grows with |τ − τ*| on either
+/// side: 50 ms steps find the basin that 10 ms steps over the same ± 0.5 s would, in
+/// 53 evaluations instead of 122.
+const SEARCH_GRIDS: [(f64, f64); 3] = [(0.5, 0.05), (0.05, 0.01), (0.01, 0.001)];
+
+/// Each free clock offset set to the minimum over the grids [`SEARCH_GRIDS`] (nominal
+/// ± 0.5 s, down to 1 ms steps) of the Cauchy cost Σ ln(1 + (r/σ_g)²) of its run's
+/// windows, the other parameters as in `values`.
 pub(super) fn search_time_offsets(
     problem: &Problem,
     values: &mut [f64],
@@ -295,9 +302,9 @@ pub(super) fn search_time_offsets(
             cost(&v)
         };
         let mut best = (at(&values[j]), values[j]);
-        for (half, step) in [(0.5, 0.01), (0.01, 0.001)] {
+        for (half, step) in SEARCH_GRIDS {
             let centre = best.1;
-            let n = (half / step) as i32;
+            let n = (half / step).round() as i32;
             let taus: Vec<f64> = (-n..=n).map(|i| centre + f64::from(i) * step).collect();
             for (c, tau) in lm::par_map(&taus, at)?.into_iter().zip(taus) {
                 if c < best.0 {

@@ -7,10 +7,11 @@
 //! algorithm with Marquardt's scaling of the damping by diag(JᵀWJ).
 
 use super::params::{Layout, Model, Nominals};
-use super::replay::{replay, Blocks, RunResiduals, Trajectory, Window};
+use super::replay::{geometries, replay_with, Blocks, RunResiduals, Trajectory, Window};
 use crate::error::Result;
 use nalgebra::{DMatrix, DVector};
 use odocab_model::run::RecordedRun;
+use odocab_model::SteerGeometry;
 
 /// The robust loss the residuals are weighted by (iteratively reweighted least squares).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
@@ -110,11 +111,22 @@ impl Problem<'_> {
     }
 
     pub(crate) fn trajectories(&self, model: &Model) -> Vec<Trajectory> {
+        self.trajectories_with(model, None)
+    }
+
+    /// [`Problem::trajectories`] on each run's blocks' `known` geometries
+    /// ([`replay_with`]).
+    fn trajectories_with(
+        &self,
+        model: &Model,
+        known: Option<&[Vec<SteerGeometry>]>,
+    ) -> Vec<Trajectory> {
         self.blocks
             .iter()
-            .map(|b| {
+            .enumerate()
+            .map(|(i, b)| {
                 let mut t = Trajectory::default();
-                replay(model, b, &mut t);
+                replay_with(model, b, known.map(|k| k[i].as_slice()), &mut t);
                 t
             })
             .collect()
@@ -181,6 +193,13 @@ impl Problem<'_> {
         base: &[Trajectory],
     ) -> Result<DMatrix<f64>> {
         let m = r0.len();
+        // The radii's columns replay on the geometry at `values`.
+        let shared: Option<Vec<Vec<SteerGeometry>>> = free
+            .iter()
+            .any(|&j| self.layout.params[j].kind.scales_wheels_only())
+            .then(|| self.model(values).ok())
+            .flatten()
+            .map(|model| self.blocks.iter().map(|b| geometries(&model, b)).collect());
         let column = |j: usize| -> DVector<f64> {
             let p = &self.layout.params[j];
             // Forward, or backward where the forward step makes no valid vehicle.
@@ -198,7 +217,10 @@ impl Problem<'_> {
                     model
                 }
             };
-            let r = if p.kind.moves_trajectory() {
+            let r = if let (true, Some(shared)) = (p.kind.scales_wheels_only(), &shared) {
+                let trajs = self.trajectories_with(&model, Some(shared));
+                self.residuals(&model, &trajs)
+            } else if p.kind.moves_trajectory() {
                 let trajs = self.trajectories(&model);
                 self.residuals(&model, &trajs)
             } else {
@@ -405,6 +427,14 @@ const LINEAR_TOLERANCE: f64 = 0.1;
 /// iterations polishing digits the σ does not resolve).
 const STEP_TOLERANCE: f64 = 1e-2;
 
+/// A step moves no parameter by more than this many of its resolutions
+/// ([`Param::unit`](super::params::Param::unit)); a longer one is shortened as a whole.
+/// Marquardt's damping scales with each direction's own curvature, near zero along a
+/// direction the runs barely see (a tracker's forward offset on straight runs), so
+/// there the damped step stays huge: unclipped, a fit of straight runs walked the
+/// tracker 300 m away in one trial fit, on noise.
+const MAX_STEP_UNITS: f64 = 10.0;
+
 /// Robust LM from `start` over the `free` parameters; the others stay as in `start`.
 ///
 /// The Jacobian (one replay per parameter that moves R's trajectory) is taken afresh
@@ -428,6 +458,7 @@ pub(crate) fn solve(
         ));
     };
     let n = free.len();
+    eprintln!("DBG r {:.12e} free {:?} start {:?}", r.norm(), free, start);
     let mut lambda = 1e-3;
     let mut iterations = 0;
     let mut scales = problem.scales(&r, s.scale_floor);
@@ -548,10 +579,18 @@ fn lm_step(
 ) -> Option<Accepted> {
     let cost = weighted_cost(r, w);
     for _ in 0..12 {
-        let Some(step) = damped_step(a, g, *lambda) else {
+        let Some(mut step) = damped_step(a, g, *lambda) else {
             *lambda *= 10.0;
             continue;
         };
+        let units = free
+            .iter()
+            .enumerate()
+            .map(|(k, &j)| step[k].abs() / problem.layout.params[j].unit(x[j]))
+            .fold(0.0, f64::max);
+        if units > MAX_STEP_UNITS {
+            step *= MAX_STEP_UNITS / units;
+        }
         let mut trial = x.to_vec();
         for (k, &j) in free.iter().enumerate() {
             trial[j] += step[k];

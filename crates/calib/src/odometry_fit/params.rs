@@ -51,6 +51,18 @@ impl Kind {
         )
     }
 
+    /// Whether it changes only the wheels' radii (or speed scales), not the linkage's
+    /// geometry: a replay may reuse another's [`geometries`](super::replay::geometries).
+    pub(crate) fn scales_wheels_only(self) -> bool {
+        matches!(
+            self,
+            Kind::RadiusScale
+                | Kind::RadiusLeftRight
+                | Kind::RadiusFrontRear
+                | Kind::RadiusDiagonal
+        )
+    }
+
     /// Whether only turns make it visible.
     pub(crate) fn needs_turns(self) -> bool {
         matches!(

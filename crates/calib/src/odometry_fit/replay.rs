@@ -193,6 +193,56 @@ pub(crate) struct Trajectory {
 
 /// Replays `blocks` through `model`'s odometry from the origin into `out`.
 pub(crate) fn replay(model: &Model, blocks: &Blocks, out: &mut Trajectory) {
+    replay_with(model, blocks, None, out)
+}
+
+/// The linkage's geometry at each block's φ for `model`'s vehicle and steering, as
+/// [`replay`] computes it (its trigonometry is most of a block's cost): kept for the
+/// replays that change only the wheels' radii.
+pub(crate) fn geometries(model: &Model, blocks: &Blocks) -> Vec<SteerGeometry> {
+    let mut walk = GeometryWalk::new(model);
+    blocks
+        .steer
+        .iter()
+        .map(|&reading| walk.next(reading))
+        .collect()
+}
+
+/// The geometry block after block: φ from each block's mean reading (the last one's
+/// when a block has none).
+struct GeometryWalk<'m> {
+    model: &'m Model,
+    phi: f64,
+    geometry: SteerGeometry,
+}
+
+impl<'m> GeometryWalk<'m> {
+    fn new(model: &'m Model) -> Self {
+        GeometryWalk {
+            model,
+            phi: model.steer.angle(0.0),
+            geometry: SteerGeometry::unset(),
+        }
+    }
+
+    fn next(&mut self, reading: f64) -> SteerGeometry {
+        if reading.is_finite() {
+            self.phi = self.model.steer.angle(reading);
+        }
+        self.geometry = self.geometry.at(&self.model.vehicle, self.phi);
+        self.geometry
+    }
+}
+
+/// Replays `blocks` through `model`'s odometry from the origin into `out`, with the
+/// blocks' geometries `known` ([`geometries`] of a model with this one's vehicle
+/// geometry and steering) or computed here.
+pub(crate) fn replay_with(
+    model: &Model,
+    blocks: &Blocks,
+    known: Option<&[SteerGeometry]>,
+    out: &mut Trajectory,
+) {
     let vehicle = &model.vehicle;
     let odometry = WheelOdometry::new(vehicle);
     out.pose.clear();
@@ -203,14 +253,13 @@ pub(crate) fn replay(model: &Model, blocks: &Blocks, out: &mut Trajectory) {
     let (mut path, mut turn) = (0.0, 0.0);
     out.pose.push([0.0; 3]);
     out.cum.push([0.0; 2]);
-    let mut geometry = SteerGeometry::unset();
-    let mut phi = model.steer.angle(0.0);
+    let mut walk = GeometryWalk::new(model);
     let template = vehicle.per_wheel(|_| None::<f64>);
-    for (rot, &reading) in blocks.rot.iter().zip(&blocks.steer) {
-        if reading.is_finite() {
-            phi = model.steer.angle(reading);
-        }
-        geometry = geometry.at(vehicle, phi);
+    for (k, (rot, &reading)) in blocks.rot.iter().zip(&blocks.steer).enumerate() {
+        let geometry = match known {
+            Some(g) => g[k],
+            None => walk.next(reading),
+        };
         let mut rotations = template;
         let mut any = false;
         for (w, &r) in vehicle.wheels().iter().zip(rot) {
@@ -288,52 +337,65 @@ pub(crate) fn window_residuals(
     w: &Window,
 ) -> Option<[f64; 3]> {
     let tau = model.time_offsets.get(w.run).copied().unwrap_or(0.0);
-    residuals_from(run, w, |i| {
-        predicted(run, blocks, traj, tau, model.tracker, i)
+    residuals_from(run.truth_has_heading, w, |i| {
+        let q =
+            at(blocks, traj, run.truth[i].time_s - tau).map(|(p, _)| tracked(p, model.tracker))?;
+        let (s, c) = q[2].sin_cos();
+        Some((q, s, c))
     })
 }
 
-/// The tracked pose the replay `traj` predicts at truth sample `i` (its clock `tau` ahead
-/// of the log's); `None` outside the replay.
-fn predicted(
-    run: &RecordedRun,
-    blocks: &Blocks,
-    traj: &Trajectory,
-    tau: f64,
-    tracker: [f64; 3],
-    i: usize,
-) -> Option<[f64; 3]> {
-    at(blocks, traj, run.truth[i].time_s - tau).map(|(p, _)| tracked(p, tracker))
+/// The truth's own motion over the window `a`–`m`–`b` in the terms of the residuals
+/// ([`window_residuals`]): with a heading, the displacement in the start's frame and the
+/// heading change; without, the first half's chord length and the second half's
+/// displacement in its frame. It depends on no parameter: each window keeps it.
+pub(crate) fn truth_motion(run: &RecordedRun, a: usize, m: usize, b: usize) -> [f64; 3] {
+    let (ta, tm, tb) = (&run.truth[a], &run.truth[m], &run.truth[b]);
+    if run.truth_has_heading {
+        let d = rotate(-ta.theta_rad, [tb.x_m - ta.x_m, tb.y_m - ta.y_m]);
+        [d[0], d[1], tb.theta_rad - ta.theta_rad]
+    } else {
+        let chord = [tm.x_m - ta.x_m, tm.y_m - ta.y_m];
+        let e = in_chord_frame(chord, [tb.x_m - tm.x_m, tb.y_m - tm.y_m]);
+        [chord[0].hypot(chord[1]), e[0], e[1]]
+    }
+}
+
+/// `v` in the frame whose x axis is along `chord` (`v` itself for a null chord, as a
+/// rotation by atan2(0, 0) = 0 would give): the rotation by −atan2 without its trig.
+fn in_chord_frame(chord: [f64; 2], v: [f64; 2]) -> [f64; 2] {
+    let length = chord[0].hypot(chord[1]);
+    if length > 0.0 {
+        let (c, s) = (chord[0] / length, chord[1] / length);
+        [c * v[0] + s * v[1], c * v[1] - s * v[0]]
+    } else {
+        v
+    }
 }
 
 /// [`window_residuals`] of `w` from `predicted`, the tracked pose predicted at a truth
-/// sample.
+/// sample with its heading's sine and cosine; `heading`: whether the truth has one.
 fn residuals_from(
-    run: &RecordedRun,
+    heading: bool,
     w: &Window,
-    mut predicted: impl FnMut(usize) -> Option<[f64; 3]>,
+    mut predicted: impl FnMut(usize) -> Option<([f64; 3], f64, f64)>,
 ) -> Option<[f64; 3]> {
-    let (ta, tb) = (&run.truth[w.a], &run.truth[w.b]);
-    let (qa, qb) = (predicted(w.a)?, predicted(w.b)?);
-    if run.truth_has_heading {
-        let d_true = rotate(-ta.theta_rad, [tb.x_m - ta.x_m, tb.y_m - ta.y_m]);
-        let d_pred = rotate(-qa[2], [qb[0] - qa[0], qb[1] - qa[1]]);
-        let dtheta = wrap_angle((qb[2] - qa[2]) - (tb.theta_rad - ta.theta_rad));
-        Some([d_pred[0] - d_true[0], d_pred[1] - d_true[1], dtheta])
+    let truth = w.truth;
+    let ((qa, sa, ca), (qb, _, _)) = (predicted(w.a)?, predicted(w.b)?);
+    if heading {
+        // The displacement turned by −θ_a.
+        let (dx, dy) = (qb[0] - qa[0], qb[1] - qa[1]);
+        let d_pred = [ca * dx + sa * dy, ca * dy - sa * dx];
+        let dtheta = wrap_angle((qb[2] - qa[2]) - truth[2]);
+        Some([d_pred[0] - truth[0], d_pred[1] - truth[1], dtheta])
     } else {
-        let tm = &run.truth[w.m];
-        let qm = predicted(w.m)?;
-        let c_true = [tm.x_m - ta.x_m, tm.y_m - ta.y_m];
-        let c_pred = [qm[0] - qa[0], qm[1] - qa[1]];
-        let e_true = rotate(
-            -c_true[1].atan2(c_true[0]),
-            [tb.x_m - tm.x_m, tb.y_m - tm.y_m],
-        );
-        let e_pred = rotate(-c_pred[1].atan2(c_pred[0]), [qb[0] - qm[0], qb[1] - qm[1]]);
+        let (qm, _, _) = predicted(w.m)?;
+        let chord = [qm[0] - qa[0], qm[1] - qa[1]];
+        let e_pred = in_chord_frame(chord, [qb[0] - qm[0], qb[1] - qm[1]]);
         Some([
-            c_pred[0].hypot(c_pred[1]) - c_true[0].hypot(c_true[1]),
-            e_pred[0] - e_true[0],
-            e_pred[1] - e_true[1],
+            chord[0].hypot(chord[1]) - truth[0],
+            e_pred[0] - truth[1],
+            e_pred[1] - truth[2],
         ])
     }
 }
@@ -342,7 +404,7 @@ fn residuals_from(
 /// ladder's windows share their ends (a node ends a window at every level), and the
 /// look-up and the heading's sine and cosine are most of a residual's cost. R's pose is
 /// kept, not the tracked point's, so that the look-ups serve every tracker (the global
-/// stage's tracked-pose steps). The same numbers as [`window_residuals`].
+/// stage's tracked-pose steps). The same numbers as [`window_residuals`] (to rounding).
 pub(crate) struct RunResiduals<'a> {
     run: &'a RecordedRun,
     blocks: &'a Blocks,
@@ -351,6 +413,8 @@ pub(crate) struct RunResiduals<'a> {
     tau: f64,
     /// Per truth sample: not yet looked up, or what the look-up found.
     cache: Vec<Option<LookedUp>>,
+    /// The tracker's yaw last asked for, with its sine and cosine.
+    yaw: (f64, f64, f64),
 }
 
 /// R's pose at a truth sample with its heading's sine and cosine; `None` outside the
@@ -371,6 +435,7 @@ impl<'a> RunResiduals<'a> {
             traj,
             tau,
             cache: vec![None; run.truth.len()],
+            yaw: (0.0, 0.0, 1.0),
         }
     }
 
@@ -385,21 +450,33 @@ impl<'a> RunResiduals<'a> {
     /// The three residuals of window `w` (of this run) for the tracked pose `tracker`, as
     /// [`window_residuals`].
     pub(crate) fn of(&mut self, w: &Window, tracker: [f64; 3]) -> Option<[f64; 3]> {
+        if tracker[2].to_bits() != self.yaw.0.to_bits() {
+            let (s, c) = tracker[2].sin_cos();
+            self.yaw = (tracker[2], s, c);
+        }
         let RunResiduals {
             run,
             blocks,
             traj,
             tau,
             cache,
+            yaw: (_, sy, cy),
         } = self;
-        residuals_from(run, w, |i| {
+        residuals_from(run.truth_has_heading, w, |i| {
             let looked_up = *cache[i].get_or_insert_with(|| {
                 at(blocks, traj, run.truth[i].time_s - *tau).map(|(p, _)| {
                     let (s, c) = p[2].sin_cos();
                     (p, s, c)
                 })
             });
-            looked_up.map(|(p, s, c)| tracked_at(p, s, c, tracker))
+            // The tracked heading θ + yaw by the sum formulas.
+            looked_up.map(|(p, s, c)| {
+                (
+                    tracked_at(p, s, c, tracker),
+                    s * *cy + c * *sy,
+                    c * *cy - s * *sy,
+                )
+            })
         })
     }
 }

@@ -10,7 +10,7 @@
 //! lost over more path than the length) is left to the longer lengths: no time limit on
 //! a gap, the path the odometry travels unobserved decides which lengths bridge it.
 
-use super::replay::{at, Blocks, Trajectory};
+use super::replay::{at, truth_motion, Blocks, Trajectory};
 use odocab_model::run::RecordedRun;
 
 /// One window of the truth: samples `a` (start), `m` (middle, for the chord when the
@@ -22,6 +22,9 @@ pub(crate) struct Window {
     pub a: usize,
     pub m: usize,
     pub b: usize,
+    /// The truth's own motion over it, in the residuals' terms
+    /// ([`truth_motion`](super::replay::truth_motion)).
+    pub truth: [f64; 3],
 }
 
 /// At most this many ladder steps (L₀·2¹⁵: 100 km from 3 m).
@@ -100,6 +103,7 @@ pub(crate) fn ladder(
                     a,
                     m,
                     b,
+                    truth: truth_motion(run, a, m, b),
                 });
             }
             p = q;
