@@ -273,7 +273,7 @@ pub(super) fn search_time_offsets(
         let Kind::TimeOffset(run) = problem.layout.params[j].kind else {
             continue;
         };
-        let windows: Vec<&replay::Window> =
+        let windows: Vec<&super::window::Window> =
             problem.windows.iter().filter(|w| w.run == run).collect();
         let cost = |values: &[f64]| -> f64 {
             let Ok(model) = problem.model(values) else {

@@ -15,7 +15,8 @@
 
 use super::lm::{par_map, Problem, Scales, GROUPS};
 use super::params::Kind;
-use super::replay::{rotate, Trajectory};
+use super::replay::Trajectory;
+use super::window::rotate;
 use crate::error::Result;
 use nalgebra::DVector;
 

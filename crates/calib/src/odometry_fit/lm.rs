@@ -7,7 +7,8 @@
 //! algorithm with Marquardt's scaling of the damping by diag(JᵀWJ).
 
 use super::params::{Layout, Model, Nominals};
-use super::replay::{geometries, replay_with, Blocks, RunResiduals, Trajectory, Window};
+use super::replay::{geometries, replay_with, Blocks, RunResiduals, Trajectory};
+use super::window::Window;
 use crate::error::Result;
 use nalgebra::{DMatrix, DVector};
 use odocab_model::run::RecordedRun;
@@ -297,7 +298,7 @@ pub(crate) fn group_scales(
     heading: bool,
     floor: f64,
 ) -> Scales {
-    let levels = super::windows::levels(windows);
+    let levels = super::window::levels(windows);
     let mut out: Scales = vec![[floor; GROUPS]; levels];
     // The last step with enough windows, per component: (level, scale).
     let mut reference: [Option<(usize, f64)>; GROUPS] = [None; GROUPS];
@@ -458,7 +459,6 @@ pub(crate) fn solve(
         ));
     };
     let n = free.len();
-    eprintln!("DBG r {:.12e} free {:?} start {:?}", r.norm(), free, start);
     let mut lambda = 1e-3;
     let mut iterations = 0;
     let mut scales = problem.scales(&r, s.scale_floor);

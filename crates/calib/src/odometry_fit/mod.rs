@@ -28,6 +28,7 @@ mod replay;
 mod report;
 mod settings;
 mod time_index;
+mod window;
 mod windows;
 
 pub use lm::RobustLoss;
@@ -272,7 +273,7 @@ pub fn calibrate_odometry(
         loss: settings.loss,
         max_iterations: settings.max_iterations,
         scale_floor: 1e-6,
-        overlap: windows::levels(&problem.windows).max(1) as f64,
+        overlap: window::levels(&problem.windows).max(1) as f64,
     };
     // Structural test at the nominal values: no effect, or a combination of others.
     let Some((r0, t0)) = problem.evaluate(&nominal_values) else {
@@ -545,7 +546,7 @@ pub(crate) fn return_positions(
     let mut traj = Trajectory::default();
     replay::replay(&model, &blocks, &mut traj);
     let end = traj.pose.last().copied().unwrap_or([0.0; 3]);
-    let truth = replay::rotate(
+    let truth = window::rotate(
         -first.theta_rad,
         [last.x_m - first.x_m, last.y_m - first.y_m],
     );

@@ -304,7 +304,7 @@ pub(super) fn rigid_moves(
         .iter()
         .map(|p| match p {
             Some((m, b)) => {
-                let r = replay::rotate(phi, [m[0] - cm[0], m[1] - cm[1]]);
+                let r = super::window::rotate(phi, [m[0] - cm[0], m[1] - cm[1]]);
                 [r[0] + cb[0] - b[0], r[1] + cb[1] - b[1]]
             }
             None => [0.0; 2],

@@ -4,7 +4,7 @@
 
 use super::params::Model;
 use super::time_index::TimeIndex;
-pub(crate) use super::windows::Window;
+use super::window::{in_chord_frame, rotate, Window};
 use crate::error::{CalibError, Result};
 use odocab_model::geometry::MAX_WHEELS;
 use odocab_model::odometry::integrate;
@@ -345,34 +345,6 @@ pub(crate) fn window_residuals(
     })
 }
 
-/// The truth's own motion over the window `a`–`m`–`b` in the terms of the residuals
-/// ([`window_residuals`]): with a heading, the displacement in the start's frame and the
-/// heading change; without, the first half's chord length and the second half's
-/// displacement in its frame. It depends on no parameter: each window keeps it.
-pub(crate) fn truth_motion(run: &RecordedRun, a: usize, m: usize, b: usize) -> [f64; 3] {
-    let (ta, tm, tb) = (&run.truth[a], &run.truth[m], &run.truth[b]);
-    if run.truth_has_heading {
-        let d = rotate(-ta.theta_rad, [tb.x_m - ta.x_m, tb.y_m - ta.y_m]);
-        [d[0], d[1], tb.theta_rad - ta.theta_rad]
-    } else {
-        let chord = [tm.x_m - ta.x_m, tm.y_m - ta.y_m];
-        let e = in_chord_frame(chord, [tb.x_m - tm.x_m, tb.y_m - tm.y_m]);
-        [chord[0].hypot(chord[1]), e[0], e[1]]
-    }
-}
-
-/// `v` in the frame whose x axis is along `chord` (`v` itself for a null chord, as a
-/// rotation by atan2(0, 0) = 0 would give): the rotation by −atan2 without its trig.
-fn in_chord_frame(chord: [f64; 2], v: [f64; 2]) -> [f64; 2] {
-    let length = chord[0].hypot(chord[1]);
-    if length > 0.0 {
-        let (c, s) = (chord[0] / length, chord[1] / length);
-        [c * v[0] + s * v[1], c * v[1] - s * v[0]]
-    } else {
-        v
-    }
-}
-
 /// [`window_residuals`] of `w` from `predicted`, the tracked pose predicted at a truth
 /// sample with its heading's sine and cosine; `heading`: whether the truth has one.
 fn residuals_from(
@@ -506,11 +478,6 @@ fn increasing(a: f64, b: f64) -> bool {
     b > a
 }
 
-/// `v` turned by `angle`.
-pub(crate) fn rotate(angle: f64, v: [f64; 2]) -> [f64; 2] {
-    let (s, c) = angle.sin_cos();
-    [c * v[0] - s * v[1], s * v[0] + c * v[1]]
-}
 
 /// The predicted tracked point at every truth sample inside the replay, aligned to the
 /// truth by the rigid motion that minimizes the squared position errors (Horn's closed

@@ -10,25 +10,10 @@
 //! lost over more path than the length) is left to the longer lengths: no time limit on
 //! a gap, the path the odometry travels unobserved decides which lengths bridge it.
 
-use super::replay::{at, truth_motion, Blocks, Trajectory};
+use super::lm::median;
+use super::replay::{at, Blocks, Trajectory};
+use super::window::{truth_motion, Window, MAX_LEVELS};
 use odocab_model::run::RecordedRun;
-
-/// One window of the truth: samples `a` (start), `m` (middle, for the chord when the
-/// truth has no heading) and `b` (end), at ladder step `level` (length L₀·2^level).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub(crate) struct Window {
-    pub run: usize,
-    pub level: usize,
-    pub a: usize,
-    pub m: usize,
-    pub b: usize,
-    /// The truth's own motion over it, in the residuals' terms
-    /// ([`truth_motion`](super::replay::truth_motion)).
-    pub truth: [f64; 3],
-}
-
-/// At most this many ladder steps (L₀·2¹⁵: 100 km from 3 m).
-pub(crate) const MAX_LEVELS: usize = 16;
 
 /// The windows of one run over every length of the ladder from `base_m`, cut on the
 /// nominal trajectory's path length at the truth's samples (shifted by the nominal time
@@ -122,7 +107,7 @@ pub(crate) fn shortest(spacings: &[f64], longest: f64) -> f64 {
     if v.is_empty() {
         return longest;
     }
-    let spacing = super::lm::median(&mut v);
+    let spacing = median(&mut v);
     let mut base = longest;
     for _ in 0..4 {
         if base / 2.0 < 4.0 * spacing {
@@ -152,15 +137,11 @@ pub(crate) fn spacings(
         .collect()
 }
 
-/// The number of ladder steps among `windows` (the highest level + 1).
-pub(crate) fn levels(windows: &[Window]) -> usize {
-    windows.iter().map(|w| w.level + 1).max().unwrap_or(0)
-}
-
 #[cfg(test)]
 mod tests {
     use super::super::replay::tests::{model, straight};
     use super::super::replay::{replay, window_residuals};
+    use super::super::window::levels;
     use super::*;
 
     #[test]
