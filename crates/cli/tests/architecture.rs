@@ -372,17 +372,11 @@ fn circles(edges: &BTreeMap<PathBuf, BTreeSet<PathBuf>>) -> Vec<BTreeSet<PathBuf
 
 /// The circles not broken yet, each the files' common prefix and why it stays. The
 /// list only shrinks: a circle that is gone must leave it.
-const CIRCLES_LEFT: &[(&str, &str)] = &[
-    (
-        "crates/calib/src/odometry_fit/",
-        "lm.rs, windows.rs and replay.rs call each other; the fit's refusals and clock are \
+const CIRCLES_LEFT: &[(&str, &str)] = &[(
+    "crates/calib/src/odometry_fit/",
+    "lm.rs, windows.rs and replay.rs call each other; the fit's refusals and clock are \
          being reworked on their own branch",
-    ),
-    (
-        "crates/log/src/run_csv/mapping",
-        "truth.rs uses mapping.rs's column helpers, which the CAN mapping is being built on",
-    ),
-];
+)];
 
 /// No file of any crate reaches itself through the paths its code names (`use crate::…`,
 /// `super::…`, a child's re-export): each file's ideas lean one way.

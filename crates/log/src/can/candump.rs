@@ -65,24 +65,37 @@ fn timestamp(t: &str) -> std::result::Result<i128, String> {
 }
 
 /// An id of 3 hex digits (standard, up to 0x7FF) or 8 (extended, up to 0x1FFFFFFF,
-/// or an error frame's with CAN_ERR_FLAG).
-fn identifier(t: &str) -> std::result::Result<(u32, bool, bool), String> {
+/// or an error frame's with CAN_ERR_FLAG), as a frame of that id with no data yet: both
+/// forms start from it and fill in its length, bytes and kind.
+fn frame_of_id(t: &str) -> std::result::Result<CanFrame, String> {
     let v = (t.bytes().all(|b| b.is_ascii_hexdigit()) && !t.is_empty() && t.len() <= 8)
         .then(|| u32::from_str_radix(t, 16).ok())
         .flatten()
         .ok_or_else(|| format!("{t:?} is not a CAN id (3 or 8 hex digits)"))?;
-    match t.len() {
-        3 if v <= 0x7FF => Ok((v, false, false)),
+    let (id, extended, error) = match t.len() {
+        3 if v <= 0x7FF => (v, false, false),
         8 if v & ERROR_FLAG != 0 && v & !(ERROR_FLAG | 0x1FFF_FFFF) == 0 => {
-            Ok((v & 0x1FFF_FFFF, false, true))
+            (v & 0x1FFF_FFFF, false, true)
         }
-        8 if v <= 0x1FFF_FFFF => Ok((v, true, false)),
-        3 => Err(format!("{t:?}: a standard id is at most 7FF")),
-        8 => Err(format!("{t:?}: an extended id is at most 1FFFFFFF")),
-        _ => Err(format!(
-            "{t:?}: an id has 3 hex digits (standard) or 8 (extended)"
-        )),
-    }
+        8 if v <= 0x1FFF_FFFF => (v, true, false),
+        3 => return Err(format!("{t:?}: a standard id is at most 7FF")),
+        8 => return Err(format!("{t:?}: an extended id is at most 1FFFFFFF")),
+        _ => {
+            return Err(format!(
+                "{t:?}: an id has 3 hex digits (standard) or 8 (extended)"
+            ))
+        }
+    };
+    Ok(CanFrame {
+        time_ns: None,
+        id,
+        extended,
+        remote: false,
+        error,
+        fd_flags: None,
+        len: 0,
+        data: [0; 64],
+    })
 }
 
 fn hex_bytes(t: &str, data: &mut [u8; 64]) -> std::result::Result<usize, String> {
@@ -101,17 +114,7 @@ fn hex_bytes(t: &str, data: &mut [u8; 64]) -> std::result::Result<usize, String>
 
 fn log_frame(t: &str) -> std::result::Result<CanFrame, String> {
     let (id_text, rest) = t.split_once('#').unwrap_or((t, ""));
-    let (id, extended, error) = identifier(id_text)?;
-    let mut frame = CanFrame {
-        time_ns: None,
-        id,
-        extended,
-        remote: false,
-        error,
-        fd_flags: None,
-        len: 0,
-        data: [0; 64],
-    };
+    let mut frame = frame_of_id(id_text)?;
     if let Some(fd) = rest.strip_prefix('#') {
         let mut chars = fd.chars();
         let flags = chars
@@ -155,7 +158,7 @@ fn ascii_frame<'a>(
     id_text: &str,
     tokens: &mut impl Iterator<Item = &'a str>,
 ) -> std::result::Result<CanFrame, String> {
-    let (id, extended, error) = identifier(id_text)?;
+    let mut frame = frame_of_id(id_text)?;
     let len_token = tokens
         .next()
         .ok_or_else(|| format!("no length after id {id_text}: expected `[N]`"))?;
@@ -167,16 +170,8 @@ fn ascii_frame<'a>(
         .ok_or_else(|| {
             format!("{len_token:?} is not a frame length `[N]` (0 … 8, or a CAN FD length)")
         })?;
-    let mut frame = CanFrame {
-        time_ns: None,
-        id,
-        extended,
-        remote: false,
-        error,
-        fd_flags: (n > 8).then_some(0),
-        len: n as u8,
-        data: [0; 64],
-    };
+    frame.fd_flags = (n > 8).then_some(0);
+    frame.len = n as u8;
     let mut rest: Vec<&str> = Vec::with_capacity(n);
     for t in tokens.by_ref() {
         if rest.len() == n && !(rest.is_empty() && t == "remote") {

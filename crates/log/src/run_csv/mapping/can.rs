@@ -5,9 +5,11 @@
 //! backend sends its commands in. Checked into a [`Mapping`] whose columns are the
 //! signals, so the CSV reader's conversions, counters and checks apply unchanged.
 
-use super::{
-    check_signals, err, toml_error, Column, CsvSettings, Epoch, Mapping, RawCompass, RawEncoders,
-    RawGyro, RawSteer, RawWheels, Signals, TimeColumn, WheelMap,
+use super::checked::{ActuatorMap, CanSignals, Mapping, SignalIndex};
+use super::columns::{Column, CsvSettings, Epoch, TimeColumn};
+use super::errors::{err, toml_error};
+use super::signals::{
+    check_signals, RawCompass, RawEncoders, RawGyro, RawSteer, RawWheels, WheelMap,
 };
 use crate::can::dbc::{Dbc, Mux};
 use crate::error::Result;
@@ -17,26 +19,6 @@ use std::path::Path;
 
 /// The time column's name: no DBC signal can have it.
 pub(crate) const TIME_COLUMN: &str = "(candump time)";
-
-/// A signal of the DBC: (message index, signal index).
-pub(crate) type SignalIndex = (usize, usize);
-
-/// What a CAN mapping adds to a [`Mapping`]: its DBC, the signal of each column after
-/// the time, the actuators' signals.
-#[derive(Clone, Debug, PartialEq)]
-pub(crate) struct CanSignals {
-    pub dbc: Dbc,
-    pub columns: Vec<SignalIndex>,
-    pub actuators: ActuatorMap,
-}
-
-/// The signals of the actuators' commands (in rad/s, rad, and 0 or 1).
-#[derive(Clone, Debug, Default, PartialEq)]
-pub(crate) struct ActuatorMap {
-    pub wheels: [Option<SignalIndex>; 5],
-    pub steer: Option<SignalIndex>,
-    pub brake: Option<SignalIndex>,
-}
 
 /// Whether a mapping's text is a CAN mapping: it names a DBC file.
 pub(super) fn is_can_mapping(text: &str) -> bool {
@@ -83,17 +65,12 @@ struct RawActuatorWheels {
     rr: Option<String>,
 }
 
+/// A CAN mapping's text, parsed and checked, its DBC read from beside it.
 pub(super) fn from_toml_str(text: &str, path: &Path) -> Result<Mapping> {
     let raw: RawCanMapping = toml::from_str(text).map_err(|e| toml_error(text, path, e))?;
     let dbc_path = path.parent().unwrap_or(Path::new("")).join(&raw.dbc);
     let dbc = Dbc::from_file(&dbc_path)?;
-    let Signals {
-        wheels,
-        rear_axle_mean,
-        steer,
-        gyro,
-        compass,
-    } = check_signals(
+    let signals = check_signals(
         path,
         &raw.encoders,
         raw.wheels,
@@ -102,15 +79,15 @@ pub(super) fn from_toml_str(text: &str, path: &Path) -> Result<Mapping> {
         raw.compass,
     )?;
     let mut mapped: Vec<&Column> = Vec::new();
-    for w in wheels.iter().flatten() {
+    for w in signals.wheels.iter().flatten() {
         mapped.push(match w {
             WheelMap::Counts { column, .. } => column,
             WheelMap::Speed(c) | WheelMap::Distance(c) => c,
         });
     }
-    mapped.extend(steer.as_ref().map(|s| &s.column));
-    mapped.extend(gyro.as_ref().map(|g| &g.0));
-    mapped.extend(compass.as_ref());
+    mapped.extend(signals.steer.as_ref().map(|s| &s.column));
+    mapped.extend(signals.gyro.as_ref().map(|g| &g.0));
+    mapped.extend(signals.compass.as_ref());
     if mapped.is_empty() {
         return Err(err(
             path,
@@ -147,35 +124,26 @@ pub(super) fn from_toml_str(text: &str, path: &Path) -> Result<Mapping> {
             }
         }
     };
+    let csv = CsvSettings {
+        columns: Some((names, "the DBC signals it maps".into())),
+        ..CsvSettings::default()
+    };
+    let time = TimeColumn {
+        column: Column {
+            key: "time".into(),
+            name: TIME_COLUMN.into(),
+            conv: Conv::IDENTITY,
+        },
+        ns_per_unit: Some(1),
+    };
+    let epoch_first = raw.time.and_then(|t| t.epoch) == Some(Epoch::First);
     Ok(Mapping {
-        path: path.to_path_buf(),
-        csv: CsvSettings {
-            columns: Some((names, "the DBC signals it maps".into())),
-            ..CsvSettings::default()
-        },
-        ignore: Vec::new(),
-        ignore_other: false,
-        time: TimeColumn {
-            column: Column {
-                key: "time".into(),
-                name: TIME_COLUMN.into(),
-                conv: Conv::IDENTITY,
-            },
-            ns_per_unit: Some(1),
-        },
-        epoch_first: raw.time.and_then(|t| t.epoch) == Some(Epoch::First),
-        wheels,
-        rear_axle_mean,
-        steer,
-        gyro,
-        compass,
-        truth: None,
-        fix: None,
         can: Some(CanSignals {
             dbc,
             columns,
             actuators,
         }),
+        ..Mapping::new(path, csv, time, epoch_first, signals)
     })
 }
 

@@ -2,10 +2,11 @@
 //! are (the run file's columns or a file of its own), x and y or lat and lon in degrees,
 //! their clock; the truth's heading and tracked point, the fixes' σ.
 
-use super::{
-    angle_conv, column, csv_settings, err, no_header_columns, positive, time_column, AngleUnit,
-    Column, CsvSettings, TimeColumn, TimeUnit,
+use super::columns::{
+    angle_conv, column, csv_settings, no_header_columns, positive, time_column, AngleUnit, Column,
+    CsvSettings, TimeColumn, TimeUnit,
 };
+use super::errors::err;
 use crate::error::Result;
 use crate::run_csv::convert::Conv;
 use crate::run_csv::local_plane;
