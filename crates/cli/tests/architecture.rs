@@ -216,9 +216,9 @@ fn named_paths(text: &str, own: &[String]) -> Vec<NamedPath> {
                 named.push((here.clone(), path, false));
             }
         }
-        if let Some(name) = code
-            .strip_prefix("mod ")
-            .or_else(|| code.strip_prefix("pub mod "))
+        if let Some(name) = ["mod ", "pub mod ", "pub(crate) mod ", "pub(super) mod "]
+            .iter()
+            .find_map(|p| code.strip_prefix(p))
             .and_then(|r| r.strip_suffix(" {"))
         {
             inline.push((name.to_string(), depth));
@@ -370,21 +370,12 @@ fn circles(edges: &BTreeMap<PathBuf, BTreeSet<PathBuf>>) -> Vec<BTreeSet<PathBuf
     groups.into_iter().collect()
 }
 
-/// The circles not broken yet, each the files' common prefix and why it stays. The
-/// list only shrinks: a circle that is gone must leave it.
-const CIRCLES_LEFT: &[(&str, &str)] = &[(
-    "crates/calib/src/odometry_fit/",
-    "lm.rs, windows.rs and replay.rs call each other; the fit's refusals and clock are \
-         being reworked on their own branch",
-)];
-
 /// No file of any crate reaches itself through the paths its code names (`use crate::…`,
 /// `super::…`, a child's re-export): each file's ideas lean one way.
 #[test]
 fn no_import_circle_between_files() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     let mut found = Vec::new();
-    let mut left: BTreeSet<&str> = BTreeSet::new();
     let mut crates = 0;
     for entry in std::fs::read_dir(root.join("crates")).expect("crates/") {
         let src = entry.expect("an entry").path().join("src");
@@ -397,39 +388,28 @@ fn no_import_circle_between_files() {
                 .iter()
                 .map(|p| p.strip_prefix(&root).unwrap_or(p).display().to_string())
                 .collect();
-            let known = CIRCLES_LEFT
-                .iter()
-                .find(|(prefix, _)| names.iter().all(|n| n.starts_with(prefix)));
-            match known {
-                Some((prefix, _)) => {
-                    left.insert(prefix);
-                }
-                None => found.push(names.join(" ↔ ")),
-            }
+            found.push(names.join(" ↔ "));
         }
     }
     assert!(crates >= 10, "{crates} crates");
     assert!(found.is_empty(), "import circles:\n{}", found.join("\n"));
-    let gone: Vec<&str> = CIRCLES_LEFT
-        .iter()
-        .map(|(prefix, _)| *prefix)
-        .filter(|p| !left.contains(p))
-        .collect();
-    assert!(
-        gone.is_empty(),
-        "broken at last, take them off CIRCLES_LEFT: {gone:?}"
-    );
 }
 
 /// The edge finder sees a circle through a `super` path and a re-export, and through
-/// a path in code; none through a doc link or `mod tests { use super::*; }`.
+/// a path in code; none through a doc link or `mod tests { use super::*; }` (nor a
+/// `pub(crate) mod tests` that siblings' tests share).
 #[test]
 fn the_circle_finder_sees_what_it_says() {
     let dir = std::env::temp_dir().join(format!("odocab-circles-{}", std::process::id()));
     let src = dir.join("src");
     std::fs::create_dir_all(src.join("a")).expect("a dir");
     let write = |p: &str, t: &str| std::fs::write(src.join(p), t).expect("written");
-    write("lib.rs", "mod a;\nmod b;\nmod c;\nmod d;\n");
+    write("lib.rs", "mod a;\nmod b;\nmod c;\nmod d;\nmod e;\n");
+    // A test module shared with its siblings is still the file's own.
+    write(
+        "e.rs",
+        "use crate::d::d;\n#[cfg(test)]\npub(crate) mod tests {\n    use super::*;\n}\n",
+    );
     write("a/mod.rs", "mod x;\npub use x::{f, g as h};\n");
     write("a/x.rs", "use super::T;\n");
     write(
@@ -450,6 +430,7 @@ fn the_circle_finder_sees_what_it_says() {
     assert!(found.contains(&[name("b.rs"), name("c.rs")].into_iter().collect()));
     assert!(edges[&name("lib.rs")].is_empty(), "{edges:?}");
     assert!(edges[&name("d.rs")].is_empty(), "{edges:?}");
+    assert_eq!(edges[&name("e.rs")], [name("d.rs")].into_iter().collect());
     assert_eq!(
         edges[&name("a/mod.rs")],
         [name("a/x.rs")].into_iter().collect()

@@ -478,7 +478,6 @@ fn increasing(a: f64, b: f64) -> bool {
     b > a
 }
 
-
 /// The predicted tracked point at every truth sample inside the replay, aligned to the
 /// truth by the rigid motion that minimizes the squared position errors (Horn's closed
 /// form in the plane), and what the alignment is.

@@ -21,6 +21,11 @@ pub const GYRO_IS_RATE: &str = "gyro_signal";
 /// as saturated (the logger's own unit clipped, if it did, before it wrote the rate).
 const RATE_GYRO_RANGE_RAD_S: f64 = 1e3;
 
+/// The |scale| a `[gyro]` characteristic of a logged rate may have: the rate's own
+/// scale error, far from a voltage gyro's (the seed's 1.28 V per rad/s is inside, but it
+/// is taken as no section at all).
+const RATE_SCALES: std::ops::RangeInclusive<f64> = 0.5..=2.0;
+
 /// Key saying the steering column is an encoder's counts.
 pub const STEER_IS_COUNTS: &str = "steer_signal";
 
@@ -262,19 +267,29 @@ fn pair(truth: &[(f64, Pose2)], frames: &[SensorFrame]) -> Vec<TruthEntry> {
 }
 
 /// Adapts the setups to the run's signals: a gyro column in rad/s is read through the
-/// identity characteristic; a steering encoder needs a calibration that gives its gain.
+/// calibration's `[gyro]` characteristic of that rate (a bias and a scale near ±1), or
+/// the identity without one; a steering encoder needs a calibration that gives its gain.
 pub fn adapt(
     config: &BTreeMap<String, String>,
     setups: &mut [odocab_eval::registry::Setup],
 ) -> Result<()> {
     for s in setups.iter_mut() {
         if config.contains_key(GYRO_IS_RATE) {
-            s.calibration.gyro = odocab_model::GyroCalibration {
-                zero_rate_v: 0.0,
-                scale_v_per_rad_s: 1.0,
-                linear_range_rad_s: RATE_GYRO_RANGE_RAD_S,
-                shape: None,
-            };
+            let gyro = &mut s.calibration.gyro;
+            if *gyro == odocab_model::GyroCalibration::seed() {
+                // No [gyro] section: the seed's voltage characteristic is no rate's.
+                *gyro = odocab_model::GyroCalibration {
+                    zero_rate_v: 0.0,
+                    scale_v_per_rad_s: 1.0,
+                    linear_range_rad_s: RATE_GYRO_RANGE_RAD_S,
+                    shape: None,
+                };
+            } else if !(RATE_SCALES.contains(&gyro.scale_v_per_rad_s.abs())) {
+                bail!(
+                    "the run logs the gyro's rate in rad/s, but the calibration's [gyro] scale is {} V per rad/s, a voltage characteristic: give a [gyro] calibrated on the logged rate (its scale near ±1) or none",
+                    gyro.scale_v_per_rad_s
+                );
+            }
             // The seed datasheet's linearity is a fraction of its gyro's ±80 °/s; read
             // against this notional range it was 5 rad/s of unmodelled shape, and each
             // change of rate let ekf's bias jump by σ ≈ 0.1 rad/s (the CPM car's heading
@@ -342,5 +357,48 @@ mod tests {
             (got - expected).abs() <= 1e-9 * expected,
             "bias variance {got:e}, P0 + q·T = {expected:e}"
         );
+    }
+
+    /// A `[gyro]` section calibrated on the logged rate (a bias of 0.01 rad/s, a scale
+    /// of 0.98) is kept by `replay` where a rate column replaces the seed's voltage
+    /// characteristic; one with a voltage gyro's scale is refused with one line.
+    #[test]
+    fn a_logged_rates_own_gyro_section_is_kept_and_a_voltage_one_refused() {
+        let cycab = Vehicle::cycab();
+        let config = BTreeMap::from([(GYRO_IS_RATE.to_string(), "rate_rad_s".to_string())]);
+        let setup = |gyro: odocab_model::GyroCalibration| {
+            let mut calibration = Calibration::nominal(&cycab);
+            calibration.gyro = gyro;
+            vec![odocab_eval::registry::Setup {
+                name: "ekf",
+                calibration,
+                start: Pose2::default(),
+            }]
+        };
+        let own = odocab_model::GyroCalibration {
+            zero_rate_v: 0.01,
+            scale_v_per_rad_s: 0.98,
+            linear_range_rad_s: 5.0,
+            shape: None,
+        };
+        let mut setups = setup(own);
+        adapt(&config, &mut setups).expect("a rate's own section");
+        assert_eq!(setups[0].calibration.gyro, own);
+        assert_eq!(setups[0].calibration.gyro_nonlinearity_fs, 0.0);
+        let mut setups = setup(odocab_model::GyroCalibration::seed());
+        adapt(&config, &mut setups).expect("no section");
+        assert_eq!(setups[0].calibration.gyro.scale_v_per_rad_s, 1.0);
+        assert_eq!(setups[0].calibration.gyro.zero_rate_v, 0.0);
+        let voltage = odocab_model::GyroCalibration {
+            zero_rate_v: 1.65,
+            scale_v_per_rad_s: 0.0067 / 1f64.to_radians(),
+            ..own
+        };
+        let err = adapt(&config, &mut setup(voltage)).expect_err("a voltage gyro's section");
+        assert!(
+            err.to_string().contains("a voltage characteristic"),
+            "{err}"
+        );
+        assert!(!err.to_string().contains('\n'), "{err}");
     }
 }
