@@ -13,8 +13,9 @@ seconds=${1:-3600}
 viewers=${2:-100}
 shift 2 || shift $# || true
 
-# Build first, so the compiler is not part of the load measured.
-cargo build --release --quiet -p odocab -p odocab-server --example load
+# Build first, so the compiler is not part of the load measured. `--bin odocab` too:
+# with `--example` alone cargo builds only the example, and the sim would be stale.
+cargo build --release --quiet -p odocab -p odocab-server --bin odocab --example load
 bin=${CARGO_TARGET_DIR:-target}/release
 dir=$(mktemp -d)
 token=$(od -An -N16 -tx1 /dev/urandom | tr -d ' \n')

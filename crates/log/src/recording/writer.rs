@@ -210,6 +210,8 @@ const SCENE_EVERY_NS: i64 = 10_000_000_000;
 const POLL: std::time::Duration = std::time::Duration::from_millis(5);
 /// Ticks per message: a tenth of a second at 500 Hz.
 const TICKS_PER_MESSAGE: usize = 50;
+/// Uncompressed bytes a chunk may hold before it closes early (a burst of logs).
+const CHUNK_CAP: u64 = 4 << 20;
 
 fn mcap_error(path: &Path, e: mcap::McapError) -> LogError {
     match e {
@@ -238,7 +240,13 @@ impl Sink {
             .profile("")
             .library(header.software.clone())
             // Chunks end by time (`chunk_s`); this only caps a burst.
-            .chunk_size(Some(4 << 20))
+            .chunk_size(Some(CHUNK_CAP))
+            // mcap's default, a zstd worker per core, starts a pool of threads and
+            // reserves 80 MiB of job buffers for every chunk (each a new encoder): for
+            // a second's few hundred KiB, one job anyway. Compressed here, in this
+            // thread, a chunk costs one encoder's tables (about 16 MiB at level 9),
+            // made and freed each second in the same thread, so the same memory again.
+            .compression_threads(0)
             .create(out)
             .map_err(err)?;
         write_metadata(&mut writer, header).map_err(err)?;

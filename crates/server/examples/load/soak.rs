@@ -16,15 +16,16 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 use tokio_tungstenite::tungstenite::Message;
 
+#[path = "growth.rs"]
+pub mod growth;
+
 /// Anything, printed once.
 pub type Result<T> = std::result::Result<T, Box<dyn std::error::Error>>;
 
-/// The targets (issue 25): RSS within 10 % after warm-up, every viewer at 95 % of the
-/// configured rate, command-to-actuator p99 under 10 ms.
-pub const RSS_GROWTH_LIMIT: f64 = 0.10;
-/// See [`RSS_GROWTH_LIMIT`].
+/// The targets (issue 25; memory and threads in [`growth`]): every viewer at 95 % of
+/// the configured rate, command-to-actuator p99 under 10 ms.
 pub const RATE_FRACTION: f64 = 0.95;
-/// See [`RSS_GROWTH_LIMIT`].
+/// See [`RATE_FRACTION`].
 pub const LATENCY_P99_LIMIT_MS: f64 = 10.0;
 
 /// What to run.
@@ -152,6 +153,10 @@ pub struct Measured {
     pub events_dropped: f64,
     /// Clients that ended with an error, and the first error.
     pub client_failures: Vec<String>,
+    /// The process's threads by name at the warm-up's end, and at the last sample.
+    pub threads_at_warmup: String,
+    /// See `threads_at_warmup`.
+    pub threads_at_end: String,
 }
 
 /// What the recording holds.
@@ -258,12 +263,14 @@ pub fn run_clients(
     let mut last: Vec<u64> = vec![0; plan.viewers];
     let mut last_t = 0.0;
     let mut at_warmup: Option<(Instant, Vec<u64>)> = None;
+    let mut threads_at_warmup = String::new();
     let end = plan.warmup_s + plan.seconds;
     let mut next = 0.0;
     loop {
         let t = start.elapsed().as_secs_f64();
         if at_warmup.is_none() && t >= plan.warmup_s {
             at_warmup = Some((Instant::now(), counts(&counters)));
+            threads_at_warmup = growth::thread_names(target.pid)?;
         }
         if t >= next {
             let now = counts(&counters);
@@ -306,6 +313,7 @@ pub fn run_clients(
     }
     let (t0, start_counts) = at_warmup.ok_or("no warm-up")?;
     let seconds = t0.elapsed().as_secs_f64();
+    let threads_at_end = growth::thread_names(target.pid)?;
     let mut viewer_hz: Vec<f64> = counts(&counters)
         .iter()
         .zip(&start_counts)
@@ -360,6 +368,8 @@ pub fn run_clients(
         telemetry_dropped: metric(&m, "odocab_server_telemetry_dropped_total"),
         events_dropped: metric(&m, "odocab_server_events_dropped_total"),
         client_failures,
+        threads_at_warmup,
+        threads_at_end,
     })
 }
 
@@ -709,40 +719,63 @@ pub fn checks(
         let last = median(after[after.len() - k..].iter().map(|s| f(s)).collect());
         (first, last)
     };
-    match after.first() {
-        Some(base) => {
-            let max = after.iter().map(|s| s.rss_kib).max().unwrap_or(0);
-            let growth = max as f64 / base.rss_kib as f64 - 1.0;
-            let all_max = m.samples.iter().map(|s| s.rss_kib).max().unwrap_or(0);
+    let points: Vec<(f64, u64)> = m.samples.iter().map(|s| (s.t_s, s.rss_kib)).collect();
+    match growth::Rss::of(&points, plan.warmup_s) {
+        Some(r) => {
+            let slope = r.slope_holds();
             check(
-                "RSS flat within 10 % after warm-up",
-                Some(growth <= RSS_GROWTH_LIMIT),
+                "RSS: the second half's peak within 5 % of the first's, its slope bounded",
+                Some(r.peak_holds() && slope != Some(false)),
                 format!(
-                    "{} KiB at {:.0} s, at most {max} KiB after ({:+.1} %), {} KiB at the end; \
-                     {all_max} KiB at most overall",
-                    base.rss_kib,
-                    base.t_s,
-                    growth * 1e2,
-                    after.last().map_or(0, |s| s.rss_kib)
-                ),
-            );
-            let (f0, f1) = ends(|s| s.fds as f64);
-            let (t0, t1) = ends(|s| s.threads as f64);
-            check(
-                "file descriptors and threads do not grow",
-                Some(f1 <= f0 && t1 <= t0),
-                format!(
-                    "fds {f0} after warm-up, {f1} at the end (range {}–{}); threads {t0}, {t1}",
-                    after.iter().map(|s| s.fds).min().unwrap_or(0),
-                    after.iter().map(|s| s.fds).max().unwrap_or(0)
+                    "peak {} KiB in the first half, {} KiB in the second ({:+.1} %); slope \
+                     over the second half's {:.0} s {:+.2} MiB/h ({}); {} KiB after the \
+                     warm-up ({:+.1} % at most since), {} KiB at the end",
+                    r.first_peak_kib,
+                    r.second_peak_kib,
+                    (r.second_peak_kib as f64 / r.first_peak_kib as f64 - 1.0) * 1e2,
+                    r.window_s,
+                    r.slope_mib_h,
+                    match slope {
+                        Some(_) => format!("limit {} MiB/h", growth::RSS_SLOPE_LIMIT_MIB_H),
+                        None => format!("not judged under {:.0} s", growth::SLOPE_MIN_WINDOW_S),
+                    },
+                    r.base_kib,
+                    (r.first_peak_kib.max(r.second_peak_kib) as f64 / r.base_kib as f64 - 1.0)
+                        * 1e2,
+                    r.last_kib
                 ),
             );
         }
         None => check(
-            "RSS flat within 10 % after warm-up",
+            "RSS: the second half's peak within 5 % of the first's, its slope bounded",
             Some(false),
-            "no sample after the warm-up".into(),
+            "fewer than two samples in each half after the warm-up".into(),
         ),
+    }
+    if let Some(base) = after.first() {
+        let (f0, f1) = ends(|s| s.fds as f64);
+        check(
+            "file descriptors do not grow",
+            Some(f1 <= f0),
+            format!(
+                "{f0} after warm-up, {f1} at the end (medians of five samples; range {}–{})",
+                after.iter().map(|s| s.fds).min().unwrap_or(0),
+                after.iter().map(|s| s.fds).max().unwrap_or(0)
+            ),
+        );
+        // Every thread is made at the start: one made later is made per event.
+        let most = after.iter().map(|s| s.threads).max().unwrap_or(0);
+        check(
+            "threads: never more than at the warm-up's end",
+            Some(most <= base.threads),
+            format!(
+                "{} at the warm-up's end ({}), at most {most} after, {} at the end ({})",
+                base.threads,
+                m.threads_at_warmup,
+                after.last().map_or(0, |s| s.threads),
+                m.threads_at_end
+            ),
+        );
     }
     let floor = RATE_FRACTION * plan.telemetry_hz;
     let below = m.viewer_hz.iter().filter(|r| **r < floor).count();
