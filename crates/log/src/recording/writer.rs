@@ -23,7 +23,8 @@ use std::thread::JoinHandle;
 pub struct WriteOptions {
     /// Entries the queue holds before it drops (allocated once, at the start).
     pub queue: usize,
-    /// Log time per chunk, s: what a crash may lose.
+    /// Log time per chunk, s: what a crash may lose. The file's index, kept until
+    /// the end, grows by a chunk's entry (about 350 B) each.
     pub chunk_s: f64,
     /// zstd level.
     pub zstd_level: u32,
@@ -243,9 +244,10 @@ impl Sink {
             .chunk_size(Some(CHUNK_CAP))
             // mcap's default, a zstd worker per core, starts a pool of threads and
             // reserves 80 MiB of job buffers for every chunk (each a new encoder): for
-            // a second's few hundred KiB, one job anyway. Compressed here, in this
-            // thread, a chunk costs one encoder's tables (about 16 MiB at level 9),
-            // made and freed each second in the same thread, so the same memory again.
+            // a second's 120 KiB, one job anyway. Compressed here, in this thread, a
+            // chunk costs one encoder (about 15 MiB at level 9), made and freed each
+            // second in the same thread, so the same memory again (docs/testing.md,
+            // "The soak").
             .compression_threads(0)
             .create(out)
             .map_err(err)?;

@@ -83,6 +83,18 @@ pub fn slope(xy: &[(f64, f64)]) -> Option<f64> {
     (sxx > 0.0).then(|| sxy / sxx)
 }
 
+/// The ids of `pid`'s threads: one absent at the warm-up's end was started since, so
+/// a thread made per event shows however briefly it lives, not only as a count.
+pub fn thread_ids(pid: u32) -> std::io::Result<std::collections::BTreeSet<u64>> {
+    let mut ids = std::collections::BTreeSet::new();
+    for task in std::fs::read_dir(format!("/proc/{pid}/task"))? {
+        if let Some(id) = task?.file_name().to_str().and_then(|n| n.parse().ok()) {
+            ids.insert(id);
+        }
+    }
+    Ok(ids)
+}
+
 /// The threads of `pid` by name, as "name ×count" sorted by name.
 pub fn thread_names(pid: u32) -> std::io::Result<String> {
     let mut names = std::collections::BTreeMap::<String, usize>::new();
@@ -161,8 +173,28 @@ mod tests {
     }
 
     #[test]
-    fn this_process_has_named_threads() {
-        let names = thread_names(std::process::id()).unwrap();
-        assert!(!names.is_empty());
+    fn a_thread_started_later_has_a_new_id() {
+        let pid = std::process::id();
+        let before = thread_ids(pid).unwrap();
+        let (started_tx, started) = std::sync::mpsc::channel::<()>();
+        let (stop, stop_rx) = std::sync::mpsc::channel::<()>();
+        let t = std::thread::Builder::new()
+            .name("growth-test".into())
+            .spawn(move || {
+                // Named by now: std names a thread before running its closure.
+                let _ = started_tx.send(());
+                let _ = stop_rx.recv();
+            })
+            .unwrap();
+        started.recv().unwrap();
+        let during = thread_ids(pid).unwrap();
+        let names = thread_names(pid).unwrap();
+        drop(stop);
+        let _ = t.join();
+        assert!(
+            during.difference(&before).count() >= 1,
+            "{before:?} {during:?}"
+        );
+        assert!(names.contains("growth-test"), "{names}");
     }
 }

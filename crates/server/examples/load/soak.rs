@@ -68,6 +68,8 @@ pub struct Sample {
     pub fds: u64,
     /// Threads.
     pub threads: u64,
+    /// Of them, started after the warm-up's end.
+    pub new_threads: u64,
     /// The loop's deadline misses so far.
     pub deadline_misses: f64,
     /// The slowest viewer's telemetry rate since the previous sample, Hz.
@@ -264,6 +266,7 @@ pub fn run_clients(
     let mut last_t = 0.0;
     let mut at_warmup: Option<(Instant, Vec<u64>)> = None;
     let mut threads_at_warmup = String::new();
+    let mut warmup_tids = std::collections::BTreeSet::new();
     let end = plan.warmup_s + plan.seconds;
     let mut next = 0.0;
     loop {
@@ -271,6 +274,7 @@ pub fn run_clients(
         if at_warmup.is_none() && t >= plan.warmup_s {
             at_warmup = Some((Instant::now(), counts(&counters)));
             threads_at_warmup = growth::thread_names(target.pid)?;
+            warmup_tids = growth::thread_ids(target.pid)?;
         }
         if t >= next {
             let now = counts(&counters);
@@ -281,12 +285,19 @@ pub fn run_clients(
                 .map(|(n, l)| (n - l) as f64 / dt)
                 .fold(f64::INFINITY, f64::min);
             let (rss_kib, fds, threads) = look(target.pid)?;
+            let new_threads = match at_warmup {
+                Some(_) => growth::thread_ids(target.pid)?
+                    .difference(&warmup_tids)
+                    .count() as u64,
+                None => 0,
+            };
             let m = http_get(target.addr, "/metrics")?;
             let s = Sample {
                 t_s: t,
                 rss_kib,
                 fds,
                 threads,
+                new_threads,
                 deadline_misses: metric(&m, "odocab_runtime_deadline_misses_total"),
                 slowest_viewer_hz: if samples.is_empty() { 0.0 } else { slowest },
             };
@@ -765,15 +776,19 @@ pub fn checks(
         );
         // Every thread is made at the start: one made later is made per event.
         let most = after.iter().map(|s| s.threads).max().unwrap_or(0);
+        let started = after.iter().map(|s| s.new_threads).max().unwrap_or(0);
+        let seen = after.iter().filter(|s| s.new_threads > 0).count();
         check(
-            "threads: never more than at the warm-up's end",
-            Some(most <= base.threads),
+            "threads: none started after the warm-up, never more than then",
+            Some(started == 0 && most <= base.threads),
             format!(
-                "{} at the warm-up's end ({}), at most {most} after, {} at the end ({})",
+                "{} at the warm-up's end ({}), at most {most} after, {} at the end ({}); \
+                 started since: up to {started} at once, in {seen} of {} samples",
                 base.threads,
                 m.threads_at_warmup,
                 after.last().map_or(0, |s| s.threads),
-                m.threads_at_end
+                m.threads_at_end,
+                after.len()
             ),
         );
     }
