@@ -54,6 +54,22 @@ fn count_run<C: Clock>(clock: C, period: Duration, cycles: u64) -> (usize, u64) 
     (change.allocations + change.reallocations, allocating_cycles)
 }
 
+/// [`count_run`], once more if the first run's allocations fell in one cycle: libtest's
+/// main thread books a test's start (its entry, its timeout) after spawning it, and on a
+/// loaded machine that can come after the count has begun (4 allocations in 1 cycle of
+/// 100 000, seen in a workspace run at load 6). An allocation per cycle, or in any
+/// cycle but one, fails either way.
+fn count_run_settled<C: Clock>(
+    clock: impl Fn() -> C,
+    period: Duration,
+    cycles: u64,
+) -> (usize, u64) {
+    match count_run(clock(), period, cycles) {
+        (_, 1) => count_run(clock(), period, cycles),
+        found => found,
+    }
+}
+
 #[test]
 fn no_heap_allocation_per_cycle_on_either_clock() {
     // The counter counts: a positive control, so a zero below means something.
@@ -65,7 +81,7 @@ fn no_heap_allocation_per_cycle_on_either_clock() {
         "the counting allocator is not wired"
     );
 
-    let (total, cycles) = count_run(LockstepClock::new(), Duration::from_millis(2), 100_000);
+    let (total, cycles) = count_run_settled(LockstepClock::new, Duration::from_millis(2), 100_000);
     assert_eq!(
         (total, cycles),
         (0, 0),
@@ -73,8 +89,8 @@ fn no_heap_allocation_per_cycle_on_either_clock() {
     );
 
     // A short period, so a few hundred real cycles take a fraction of a second.
-    let wall = WallClock::new().expect("monotonic clock");
-    let (total, cycles) = count_run(wall, Duration::from_micros(200), 500);
+    let wall = || WallClock::new().expect("monotonic clock");
+    let (total, cycles) = count_run_settled(wall, Duration::from_micros(200), 500);
     assert_eq!(
         (total, cycles),
         (0, 0),
