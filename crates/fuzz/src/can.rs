@@ -1,11 +1,10 @@
 //! The CAN targets' bodies: the candump reader (and a log read as a run through the
 //! simulated vehicle's CAN mapping), and the DBC parser with its signals' decoding.
 
-use crate::checks::{one_line, scratch, text};
+use crate::checks::{cycab, one_line, scratch, text};
 use odocab_log::can::candump::{format_frame, parse_line, CandumpReader};
 use odocab_log::can::dbc::{Dbc, Mux};
 use odocab_log::run_csv::{read_run, Mapping, ReadOptions};
-use odocab_model::Vehicle;
 use std::sync::OnceLock;
 
 /// The byte that parts a `dbc_decode` input: the DBC's text before it, frame data after
@@ -36,6 +35,11 @@ signal = "Heading"
 /// mapping's folder): the file is read as the mapping is parsed, and a fuzzed path may
 /// be a device (`/dev/zero`) that never ends.
 pub(crate) fn names_a_dbc_elsewhere(mapping: &str) -> bool {
+    // Parsing the TOML here was a quarter of each `mapping_toml` execution. A `dbc` key
+    // is spelt `dbc` or with an escape (`"\u0064bc"`): a text with neither has none.
+    if !mapping.contains("dbc") && !mapping.contains('\\') {
+        return false;
+    }
     let Ok(table) = toml::from_str::<toml::Table>(mapping) else {
         return false;
     };
@@ -86,7 +90,7 @@ pub fn candump(data: &[u8]) {
         }
         Err(e) => one_line(e),
     }
-    let options = ReadOptions::for_vehicle(&Vehicle::cycab());
+    let options = ReadOptions::for_vehicle(cycab());
     match read_run(&path, Some(sim_mapping()), &options) {
         Ok(run) => {
             let times: Vec<f64> = run.samples.iter().map(|s| s.time_s).collect();
@@ -136,5 +140,21 @@ pub fn dbc_decode(data: &[u8]) {
                 }
             });
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::names_a_dbc_elsewhere;
+
+    #[test]
+    fn a_dbc_named_elsewhere_is_seen_however_spelt() {
+        assert!(names_a_dbc_elsewhere("dbc = \"/dev/zero\""));
+        assert!(names_a_dbc_elsewhere("'dbc' = \"../x.dbc\""));
+        assert!(names_a_dbc_elsewhere("\"\\u0064bc\" = \"/dev/zero\""));
+        assert!(names_a_dbc_elsewhere("dbc = 1"));
+        assert!(!names_a_dbc_elsewhere("dbc = \"sim.dbc\""));
+        assert!(!names_a_dbc_elsewhere("[columns]\ntime = \"t\""));
+        assert!(!names_a_dbc_elsewhere("\"\\u0064bd\" = \"/dev/zero\""));
     }
 }

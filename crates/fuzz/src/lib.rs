@@ -38,7 +38,7 @@ pub const TARGETS: [(&str, Body); 10] = [
 mod can;
 mod checks;
 pub use can::{candump, dbc_decode, DBC_SEPARATOR};
-use checks::{one_line, scratch, text};
+use checks::{cycab, one_line, scratch, text};
 
 /// The byte that parts a `csv_mapping` input: the mapping's TOML before it, the CSV
 /// after; an input without it is a CSV in the native columns.
@@ -76,7 +76,7 @@ pub fn csv_mapping(data: &[u8]) {
     }
     let written = std::fs::write(&run_path, csv);
     assert!(written.is_ok(), "cannot write {}", run_path.display());
-    let options = ReadOptions::for_vehicle(&Vehicle::cycab());
+    let options = ReadOptions::for_vehicle(cycab());
     match read_run(&run_path, mapping.as_ref(), &options) {
         Ok(run) => {
             let increasing = |t: &[f64]| t.windows(2).all(|w| w[0] < w[1]);
@@ -118,10 +118,10 @@ pub fn sim_toml(data: &[u8]) {
         Ok(s) => s,
         Err(e) => return one_line(e),
     };
-    let vehicle = Vehicle::cycab();
-    match Simulator::new(&vehicle, &settings, WheelLaw::Separate, 1) {
+    let vehicle = cycab();
+    match Simulator::new(vehicle, &settings, WheelLaw::Separate, 1) {
         Ok(mut sim) => {
-            let brake = ActuatorCommand::braked(&vehicle, 0.0);
+            let brake = ActuatorCommand::braked(vehicle, 0.0);
             for _ in 0..20 {
                 sim.step_actuators(&brake);
             }
@@ -138,7 +138,7 @@ pub fn calibration_toml(data: &[u8]) {
         Ok(f) => f,
         Err(e) => return one_line(e),
     };
-    if let Err(e) = file.apply(&Calibration::nominal(&Vehicle::cycab())) {
+    if let Err(e) = file.apply(&Calibration::nominal(cycab())) {
         one_line(e);
     }
     match file.to_toml() {
