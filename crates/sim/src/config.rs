@@ -9,6 +9,9 @@ use serde::Deserialize;
 /// The shipped settings file, embedded: its values are the defaults below.
 pub const DEFAULT_TOML: &str = include_str!("../../../config/sim.toml");
 
+/// The highest physics rate accepted, Hz: a hundred times the default.
+pub const MAX_PHYSICS_HZ: u32 = 100_000;
+
 macro_rules! section {
     ($(#[$m:meta])* $name:ident { $($(#[$fm:meta])* $field:ident : $ty:ty = $default:expr),* $(,)? }) => {
         $(#[$m])*
@@ -381,10 +384,15 @@ impl SimConfig {
                 ),
             ));
         }
-        if i.physics_hz < 1000 {
+        // Every sensor frame takes physics_hz / sensor_hz steps: unbounded, 4·10⁹ Hz made
+        // one frame 8·10⁶ steps (the sim_toml fuzz target's timeout).
+        if !(1000..=MAX_PHYSICS_HZ).contains(&i.physics_hz) {
             return Err(bad(
                 "integration.physics_hz",
-                format!("must be at least 1000 Hz, got {}", i.physics_hz),
+                format!(
+                    "must be from 1000 to {MAX_PHYSICS_HZ} Hz, got {}",
+                    i.physics_hz
+                ),
             ));
         }
         positive("body.mass_kg", c.body.mass_kg)?;
@@ -589,6 +597,11 @@ mod tests {
         assert!(e.to_string().contains("tyre.friction"), "{e}");
         let e = SimSettings::from_toml("[integration]\nphysics_hz = 750\n").expect_err("750");
         assert!(e.to_string().contains("integration.physics_hz"), "{e}");
+        let text = "[integration]\nphysics_hz = 4000000000\nsensor_hz = 500\n";
+        let e = SimSettings::from_toml(text).expect_err("4 GHz");
+        assert!(e.to_string().contains("integration.physics_hz"), "{e}");
+        let text = format!("[integration]\nphysics_hz = {MAX_PHYSICS_HZ}\n");
+        assert!(SimSettings::from_toml(&text).is_ok(), "{text}");
         let e = SimSettings::from_toml("[fix]\nrate_hz = 3.0\n").expect_err("500/3");
         assert!(e.to_string().contains("fix.rate_hz"), "{e}");
         let e = SimSettings::from_toml("[fix]\njump_min_m = 5.0\njump_max_m = 4.0\n")
