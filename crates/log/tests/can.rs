@@ -366,6 +366,10 @@ fn can_mapping_errors_name_the_key() {
     assert!(e.contains("maps no signal"), "{e}");
     let e = map("[steer]\nangle = \"SteerAngle\"\nbogus = 1\n");
     assert!(e.contains("m.toml:") && e.contains("bogus"), "{e}");
+    // An empty DBC name (found by the mapping_toml fuzz target: its error was empty).
+    let p = dir.write("empty.toml", "dbc = \"\"\n");
+    let e = Mapping::from_file(&p).map(|_| ()).unwrap_err().to_string();
+    assert!(e.contains("empty.toml: dbc: names no file"), "{e}");
     // Time going backwards in the log, with the log's file and line.
     let m = Mapping::from_file(data("run.toml")).unwrap();
     let log = dir.write(

@@ -68,6 +68,14 @@ struct RawActuatorWheels {
 /// A CAN mapping's text, parsed and checked, its DBC read from beside it.
 pub(super) fn from_toml_str(text: &str, path: &Path) -> Result<Mapping> {
     let raw: RawCanMapping = toml::from_str(text).map_err(|e| toml_error(text, path, e))?;
+    // An empty name joins to the mapping's own folder, which no message could name.
+    if raw.dbc.trim().is_empty() {
+        return Err(err(
+            path,
+            "dbc",
+            "names no file: give the DBC file's path, relative to the mapping",
+        ));
+    }
     let dbc_path = path.parent().unwrap_or(Path::new("")).join(&raw.dbc);
     let dbc = Dbc::from_file(&dbc_path)?;
     let signals = check_signals(
