@@ -218,11 +218,9 @@ impl Problem<'_> {
                     model
                 }
             };
-            let r = if let (true, Some(shared)) = (p.kind.scales_wheels_only(), &shared) {
-                let trajs = self.trajectories_with(&model, Some(shared));
-                self.residuals(&model, &trajs)
-            } else if p.kind.moves_trajectory() {
-                let trajs = self.trajectories(&model);
+            let r = if p.kind.moves_trajectory() {
+                let known = shared.as_deref().filter(|_| p.kind.scales_wheels_only());
+                let trajs = self.trajectories_with(&model, known);
                 self.residuals(&model, &trajs)
             } else {
                 self.residuals(&model, base)
