@@ -9,6 +9,7 @@ use crate::task::ScriptTask;
 use crate::verify::check;
 use odocab_model::Vehicle;
 use odocab_sim::SCENARIOS;
+use std::sync::{Mutex, PoisonError};
 
 /// Named, verified automata.
 #[derive(Clone, Debug)]
@@ -32,12 +33,10 @@ impl Catalogue {
     /// under its own name; refused unless every property holds.
     pub fn add(&mut self, description: &Description) -> Result<usize> {
         let automaton = Automaton::compile(description, &shipped::description)?;
-        // Names live as long as the process: a catalogue is built once at start.
-        let name: &'static str = Box::leak(description.name.clone().into_boxed_str());
-        self.insert(name, automaton)
+        self.insert(&description.name, automaton)
     }
 
-    fn insert(&mut self, name: &'static str, automaton: Automaton) -> Result<usize> {
+    fn insert(&mut self, name: &str, automaton: Automaton) -> Result<usize> {
         let verdict = check(&automaton);
         if let Some(c) = verdict.checks.iter().find(|c| !c.holds) {
             return Err(RuntimeError::Procedure(format!(
@@ -57,7 +56,7 @@ impl Catalogue {
             }
         }
         self.entries.retain(|(n, _)| *n != name);
-        self.entries.push((name, automaton));
+        self.entries.push((interned(name), automaton));
         Ok(self.entries.len() - 1)
     }
 
@@ -137,11 +136,48 @@ impl Catalogue {
     }
 }
 
+/// `name` as a `&'static str`, which the loop's notices carry without allocating: each
+/// distinct name is leaked once a process, so loading the same procedure file again (a
+/// notebook's repeated `simulate`) allocates nothing more, and a refused one nothing.
+fn interned(name: &str) -> &'static str {
+    static NAMES: Mutex<Vec<&'static str>> = Mutex::new(Vec::new());
+    let mut names = NAMES.lock().unwrap_or_else(PoisonError::into_inner);
+    if let Some(n) = names.iter().find(|n| **n == name) {
+        return n;
+    }
+    let n: &'static str = Box::leak(name.into());
+    names.push(n);
+    n
+}
+
 fn outcome_name(o: Outcome) -> &'static str {
     match o {
         Outcome::Done => "done",
         Outcome::Stopped => "stopped",
         Outcome::Failed => "failed",
         Outcome::Estopped => "estopped",
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_procedure_added_again_reuses_its_name() {
+        let text = "name = \"again\"\n[[step]]\nlabel = \"stop\"\ntasks = [\"stop\"]\n";
+        let d = Description::from_toml(text);
+        let d = match d {
+            Ok(d) => d,
+            Err(e) => panic!("{e}"),
+        };
+        let mut first = Catalogue::shipped().expect("shipped");
+        let mut second = Catalogue::shipped().expect("shipped");
+        let i = first.add(&d).expect("holds");
+        let j = second.add(&d).expect("holds");
+        let (a, b) = (first.name(i).expect("a"), second.name(j).expect("b"));
+        assert_eq!(a, "again");
+        assert!(std::ptr::eq(a, b), "the name was leaked twice");
+        assert!(!std::ptr::eq(a, d.name.as_str()));
     }
 }
