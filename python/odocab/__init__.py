@@ -16,7 +16,6 @@ from ._odocab import (
     allan,
     ate,
     calibrate_gyro,
-    calibrate_odometry,
     ekf_inputs,
     estimate,
     merge,
@@ -28,6 +27,7 @@ from ._odocab import (
     simulate,
 )
 from .cluster import scenario_on_dask
+from .runs import calibrate_odometry
 
 __all__ = [
     "ESTIMATORS",

@@ -93,9 +93,9 @@ def ekf_inputs(run: Run, calibration: Optional[str] = None) -> dict[str, Any]:
     sin δ, cos δ); ``constants``, a dict of floats."""
 
 def calibrate_odometry(
-    runs: Sequence[_Path],
+    runs: Sequence[Union[_Path, Run]],
     config: Optional[str] = None,
-    hold_out: Sequence[_Path] = (),
+    hold_out: Sequence[Union[_Path, Run]] = (),
     mapping: Optional[_Path] = None,
     tracker: Optional[Tuple[float, float]] = None,
     window: Optional[float] = None,
@@ -104,7 +104,9 @@ def calibrate_odometry(
     plot: Optional[_Path] = None,
     write_calibration: Optional[_Path] = None,
 ) -> dict[str, Any]:
-    """``odocab calibrate odometry --json`` on CSV runs with their truth."""
+    """``odocab calibrate odometry --json`` on CSV runs with their truth, or on ``Run``
+    objects of the vehicle ``config`` loads (written as native CSV runs first, without
+    a ``mapping``)."""
 
 def calibrate_gyro(
     runs: Sequence[str],

@@ -154,3 +154,24 @@ def test_a_long_estimate_lets_other_threads_run():
     worker.join()
     # Holding the GIL, the call would leave this thread a tick or two at most.
     assert state["ticks"] > 20, state
+
+
+def test_runs_in_memory_calibrate_as_their_files(tmp_path):
+    fit, held = odocab.simulate("circles50", seed=1), odocab.simulate("figure8", seed=2)
+    fit.write_csv(tmp_path / "fit.csv")
+    held.write_csv(tmp_path / "held.csv")
+    from_files = odocab.calibrate_odometry([tmp_path / "fit.csv"],
+                                           hold_out=[tmp_path / "held.csv"])
+    in_memory = odocab.calibrate_odometry([fit], hold_out=[held])
+    assert in_memory["files"] == [fit.source]
+    assert in_memory["runs"][0]["source"] == fit.source
+    names = {str(tmp_path / "fit.csv"): fit.source, str(tmp_path / "held.csv"): held.source}
+    assert in_memory["hold_out"] is not None
+    assert in_memory == odocab.runs._renamed(from_files, names)
+
+
+def test_a_run_in_memory_is_refused_with_a_mapping_or_another_vehicle(circles, tmp_path):
+    with pytest.raises(ValueError, match="mapping"):
+        odocab.calibrate_odometry([circles], mapping=tmp_path / "m.toml")
+    with pytest.raises(ValueError, match="'cycab' fitted as 'car'"):
+        odocab.calibrate_odometry([circles], config="car")
