@@ -191,6 +191,28 @@ fn procedure_files_report_key_and_line() {
 }
 
 #[test]
+fn names_and_labels_are_one_line() {
+    // The fuzzer's input (fuzz/corpus/procedure_toml/crash-multiline-name.toml): a name
+    // of several lines, echoed by "NAME: no steps", made an error of several lines.
+    let multiline = "name = '''x\n\n[[step]]'''\n";
+    let empty = "name = \" \"\n[[step]]\ntasks = [\"stop\"]\n";
+    let label = "name = \"x\"\n[[step]]\nlabel = \"a\\tb\"\ntasks = [\"stop\"]\n";
+    let goto = "name = \"x\"\n[[step]]\ntasks = [\"stop\"]\n\
+                [[rule]]\non = \"estop\"\ndo = \"goto\"\nstep = \"a\\rb\"\n";
+    let include = "name = \"x\"\n[[step]]\nprocedure = \"\"\n";
+    for (text, key) in [
+        (multiline, "name:"),
+        (empty, "name: is empty"),
+        (label, "step[0].label:"),
+        (goto, "rule[0].step:"),
+        (include, "step[0].procedure: is empty"),
+    ] {
+        let e = Description::from_toml(text).expect_err(text).to_string();
+        assert!(e.contains(key) && !e.contains('\n'), "{text:?}: {e}");
+    }
+}
+
+#[test]
 fn the_drawing_has_every_position_and_labelled_edges() {
     let a = shipped::automaton("manual").expect("manual");
     let text = dot(&a, "manual");

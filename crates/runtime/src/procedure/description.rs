@@ -218,11 +218,28 @@ fn event(key: String, name: &str) -> Result<Event> {
     Event::from_name(name).ok_or_else(|| bad(key, format!("unknown event {name:?}")))
 }
 
+/// `value` if it is a name: not empty, one line, no control characters. Names and labels
+/// go into error messages, notices and the dashboard, each on one line.
+fn name_in(key: String, value: String) -> Result<String> {
+    if value.trim().is_empty() {
+        return Err(bad(key, "is empty"));
+    }
+    if value.chars().any(char::is_control) {
+        return Err(bad(
+            key,
+            format!("{value:?}: a name is one line without control characters"),
+        ));
+    }
+    Ok(value)
+}
+
 impl RawDescription {
     fn check(self) -> Result<Description> {
-        let mut d = Description::new(&self.name, &self.about);
+        let name = name_in("name".into(), self.name)?;
+        let mut d = Description::new(&name, &self.about);
         for (i, s) in self.step.into_iter().enumerate() {
             let key = |k: &str| format!("step[{i}].{k}");
+            let label = s.label.map(|l| name_in(key("label"), l)).transpose()?;
             let body = match (s.awaits, s.tasks, s.procedure) {
                 (Some(e), None, None) => StepBody::Await(event(key("await"), &e)?),
                 (None, Some(tasks), None) => StepBody::Tasks(
@@ -237,17 +254,17 @@ impl RawDescription {
                         })
                         .collect::<Result<_>>()?,
                 ),
-                (None, None, Some(p)) => StepBody::Procedure(p),
+                (None, None, Some(p)) => StepBody::Procedure(name_in(key("procedure"), p)?),
                 _ => return Err(bad(format!("step[{i}]"), "needs exactly one of await, tasks, procedure")),
             };
-            let label = s.label.unwrap_or_else(|| format!("step{i}"));
+            let label = label.unwrap_or_else(|| format!("step{i}"));
             d.steps.push(Step { label, body });
         }
         for (i, r) in self.rule.into_iter().enumerate() {
             let key = |k: &str| format!("rule[{i}].{k}");
             let on = event(key("on"), &r.on)?;
             let handling = match (r.handling.as_str(), r.step) {
-                ("goto", Some(step)) => Handling::Goto(step),
+                ("goto", Some(step)) => Handling::Goto(name_in(key("step"), step)?),
                 ("goto", None) => return Err(bad(key("step"), "goto needs the step's label")),
                 (_, Some(_)) => return Err(bad(key("step"), "only goto takes a step")),
                 ("report", None) => Handling::Report,
