@@ -18,8 +18,9 @@
 use crate::event::{Event, Events};
 use crate::exception::Level;
 use crate::procedure::{Actuation, Automaton, Position, State};
+use foldhash::fast::FixedState;
 use serde::Serialize;
-use std::collections::{BTreeMap, BTreeSet, VecDeque};
+use std::collections::{BTreeMap, BTreeSet, HashMap, VecDeque};
 use std::fmt::Debug;
 use std::hash::Hash;
 
@@ -132,68 +133,66 @@ impl Verdict {
     }
 }
 
-/// The reachable graph: states, their successors with the event sets leading there,
-/// and a parent of each state on a shortest path from a start.
+/// The reachable graph: its states in discovery order (breadth first, so a state's
+/// parent is on a shortest path from a start), each one's successors with the event
+/// sets leading there, and its parent; states are named by their index in `order`.
 struct Graph<S> {
-    edges: BTreeMap<S, Vec<(Events, S)>>,
-    parent: BTreeMap<S, Option<(S, Events)>>,
     order: Vec<S>,
+    edges: Vec<Vec<(Events, usize)>>,
+    parent: Vec<Option<(usize, Events)>>,
 }
 
 fn explore<A: Checkable>(a: &A) -> Graph<A::State> {
     let mut g = Graph {
-        edges: BTreeMap::new(),
-        parent: BTreeMap::new(),
         order: Vec::new(),
+        edges: Vec::new(),
+        parent: Vec::new(),
     };
-    let mut queue = VecDeque::new();
-    for s in a.initial() {
-        if g.parent.insert(s, None).is_none() {
-            queue.push_back(s);
+    // Indices instead of a map keyed by state for the passes below: one lookup per
+    // transition here, none after (an ordered map's lookups were half the checker's time).
+    let mut index: HashMap<A::State, usize, FixedState> = HashMap::default();
+    let mut visit = |g: &mut Graph<A::State>, s: A::State, parent| {
+        *index.entry(s).or_insert_with(|| {
             g.order.push(s);
-        }
+            g.parent.push(parent);
+            g.order.len() - 1
+        })
+    };
+    for s in a.initial() {
+        visit(&mut g, s, None);
     }
-    while let Some(s) = queue.pop_front() {
+    let mut next = 0;
+    while next < g.order.len() {
+        let s = g.order[next];
         let mut out = Vec::new();
         for events in a.inputs(s).subsets() {
-            let t = a.next(s, events);
+            let t = visit(&mut g, a.next(s, events), Some((next, events)));
             out.push((events, t));
-            if let std::collections::btree_map::Entry::Vacant(v) = g.parent.entry(t) {
-                v.insert(Some((s, events)));
-                g.order.push(t);
-                queue.push_back(t);
-            }
         }
-        g.edges.insert(s, out);
+        g.edges.push(out);
+        next += 1;
     }
     g
 }
 
-impl<S: Copy + Ord> Graph<S> {
-    /// Which states (by their index in `order`) hold, over the edges whose event set
-    /// passes `allowed`: `from` holds if `target(from, to)` for one of its edges, or if
-    /// `through(from, to)` and `to` holds. One backward pass over the graph
-    /// (each edge once), where asking every state for its reachable set was quadratic in
-    /// the states: `config/procedures/hour.toml` (twenty steps) took over 10 s to verify
-    /// in the fuzz build, a libFuzzer timeout.
+impl<S: Copy> Graph<S> {
+    /// Which states hold, over the edges whose event set passes `allowed`: `from` holds
+    /// if `target(from, to)` for one of its edges, or if `through(from, to)` and `to`
+    /// holds. One backward pass over the graph (each edge once), where asking every
+    /// state for its reachable set was quadratic in the states:
+    /// `config/procedures/hour.toml` (twenty steps) took over 10 s to verify in the
+    /// fuzz build, a libFuzzer timeout.
     fn reaching(
         &self,
         allowed: impl Fn(Events) -> bool,
         target: impl Fn(usize, usize) -> bool,
         through: impl Fn(usize, usize) -> bool,
     ) -> Vec<bool> {
-        let index: BTreeMap<S, usize> = self
-            .order
-            .iter()
-            .enumerate()
-            .map(|(i, &s)| (s, i))
-            .collect();
         let mut good = vec![false; self.order.len()];
         let mut back: Vec<Vec<usize>> = vec![Vec::new(); self.order.len()];
         let mut queue = VecDeque::new();
-        for (i, s) in self.order.iter().enumerate() {
-            for &(e, t) in self.edges.get(s).into_iter().flatten() {
-                let Some(&j) = index.get(&t) else { continue };
+        for (i, out) in self.edges.iter().enumerate() {
+            for &(e, j) in out {
                 if !allowed(e) {
                     continue;
                 }
@@ -218,12 +217,12 @@ impl<S: Copy + Ord> Graph<S> {
         good
     }
 
-    fn trace(&self, to: S, describe: impl Fn(S) -> String) -> Vec<String> {
-        let mut lines = vec![format!("at {}", describe(to))];
-        let mut s = to;
-        while let Some(Some((p, e))) = self.parent.get(&s) {
-            lines.push(format!("{} --[{e}]-->", describe(*p)));
-            s = *p;
+    fn trace(&self, to: usize, describe: impl Fn(S) -> String) -> Vec<String> {
+        let mut lines = vec![format!("at {}", describe(self.order[to]))];
+        let mut i = to;
+        while let Some((p, e)) = self.parent[i] {
+            lines.push(format!("{} --[{e}]-->", describe(self.order[p])));
+            i = p;
         }
         lines.reverse();
         lines
@@ -237,8 +236,7 @@ pub fn check<A: Checkable>(a: &A) -> Verdict {
     let ordinary = |e: Events| !e.iter().any(emergency) && !e.contains(Event::StopRequest);
     let calm = |e: Events| !e.iter().any(emergency);
     let mut checks = Vec::new();
-    let first_failing =
-        |pred: &dyn Fn(A::State) -> bool| g.order.iter().copied().find(|&s| !pred(s));
+    let ended: Vec<bool> = g.order.iter().map(|&s| a.ended(s)).collect();
 
     // A state has no deadlock if ordinary events take it to another position: through
     // states of its own position, to one with an ordinary edge out of that position.
@@ -248,40 +246,29 @@ pub fn check<A: Checkable>(a: &A) -> Verdict {
         |i, j| position[i] != position[j],
         |i, j| position[i] == position[j],
     );
-    let deadlock = g
-        .order
-        .iter()
-        .enumerate()
-        .find(|&(i, &s)| !a.ended(s) && !moves[i])
-        .map(|(_, &s)| s);
+    let deadlock = (0..g.order.len()).find(|&i| !ended[i] && !moves[i]);
     checks.push(verdict(
         "no_deadlock",
-        deadlock.map(|s| g.trace(s, describe)),
+        deadlock.map(|i| g.trace(i, describe)),
     ));
 
     // A state always ends if it has ended or calm events lead it to an end.
-    let ended: Vec<bool> = g.order.iter().map(|&s| a.ended(s)).collect();
     let ends = g.reaching(calm, |_, j| ended[j], |_, _| true);
-    let stuck = g
-        .order
-        .iter()
-        .enumerate()
-        .find(|&(i, _)| !ended[i] && !ends[i])
-        .map(|(_, &s)| s);
-    checks.push(verdict("always_ends", stuck.map(|s| g.trace(s, describe))));
+    let stuck = (0..g.order.len()).find(|&i| !ended[i] && !ends[i]);
+    checks.push(verdict("always_ends", stuck.map(|i| g.trace(i, describe))));
 
+    let braked = |i: usize| ended[i] && a.actuation(g.order[i]) == Actuation::Brake;
     let mut fatal = None;
-    'states: for &s in &g.order {
-        if a.ended(s) && a.actuation(s) != Actuation::Brake {
-            fatal = Some(g.trace(s, describe));
+    'states: for (i, out) in g.edges.iter().enumerate() {
+        if ended[i] && !braked(i) {
+            fatal = Some(g.trace(i, describe));
             break;
         }
-        for &(e, t) in g.edges.get(&s).into_iter().flatten() {
-            let braked = a.ended(t) && a.actuation(t) == Actuation::Brake;
-            let ended_left = a.ended(s) && a.position(t) != a.position(s);
-            if (e.iter().any(emergency) && !braked) || ended_left {
-                let mut trace = g.trace(s, describe);
-                trace.push(format!("--[{e}]--> {}", describe(t)));
+        for &(e, j) in out {
+            let ended_left = ended[i] && position[j] != position[i];
+            if (e.iter().any(emergency) && !braked(j)) || ended_left {
+                let mut trace = g.trace(i, describe);
+                trace.push(format!("--[{e}]--> {}", describe(g.order[j])));
                 fatal = Some(trace);
                 break 'states;
             }
@@ -289,23 +276,24 @@ pub fn check<A: Checkable>(a: &A) -> Verdict {
     }
     checks.push(verdict("fatal_brakes", fatal));
 
-    let unsourced =
-        first_failing(&|s| a.actuation(s) != Actuation::DriveByDriver || a.driver_live(s));
+    let unsourced = g
+        .order
+        .iter()
+        .position(|&s| a.actuation(s) == Actuation::DriveByDriver && !a.driver_live(s));
     checks.push(verdict(
         "live_source",
-        unsourced.map(|s| g.trace(s, describe)),
+        unsourced.map(|i| g.trace(i, describe)),
     ));
 
-    let mut positions = Vec::new();
-    for &s in &g.order {
-        let p = a.position(s);
+    let mut positions: Vec<String> = Vec::new();
+    for p in position {
         if !positions.contains(&p) {
             positions.push(p);
         }
     }
     Verdict {
         states: g.order.len(),
-        transitions: g.edges.values().map(Vec::len).sum(),
+        transitions: g.edges.iter().map(Vec::len).sum(),
         positions,
         checks,
     }
@@ -333,11 +321,11 @@ pub fn dot<A: Checkable>(a: &A, name: &str) -> String {
         }
     };
     let mut style: BTreeMap<usize, Actuation> = BTreeMap::new();
-    for &s in &g.order {
+    for (&s, out) in g.order.iter().zip(&g.edges) {
         let from = id(a.position(s), &mut nodes);
         style.insert(from, a.actuation(s));
-        for &(e, t) in g.edges.get(&s).into_iter().flatten() {
-            let to = id(a.position(t), &mut nodes);
+        for &(e, j) in out {
+            let to = id(a.position(g.order[j]), &mut nodes);
             let cause = a.cause(s, e);
             // A loop is drawn only when an event is handled in place (a restart).
             if to != from || cause.is_some() {
