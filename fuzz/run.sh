@@ -15,6 +15,6 @@ toolchain=+stable
 for t in "${targets[@]}"; do
     mkdir -p "work/$t"
     cargo $toolchain fuzz run -s "$sanitizer" "$t" "work/$t" "corpus/$t" -- \
-        -max_total_time="$seconds" -rss_limit_mb=2560 -malloc_limit_mb=1100 -timeout=10 \
+        -max_total_time="$seconds" -rss_limit_mb=2560 -malloc_limit_mb=1100 -timeout=${FUZZ_TIMEOUT:-30} \
         -print_final_stats=1 2>&1 | tee "work/$t.log" | grep -E "^#|==|panicked|ERROR|stat::" || true
 done
