@@ -3,6 +3,7 @@
 # allocation bounds of docs/testing.md, "Fuzzing". New inputs go to fuzz/work/TARGET
 # (not committed); crashes to fuzz/artifacts/TARGET. Stable Rust, no sanitizer, unless
 # FUZZ_SANITIZER=address (nightly: one malloc over -malloc_limit_mb is then a crash).
+# FUZZ_TIMEOUT: libFuzzer's per-input timeout, wall-clock seconds (default 30).
 set -euo pipefail
 cd "$(dirname "$0")"
 seconds=${1:-300}
