@@ -14,8 +14,10 @@ venv="${ALLANTOOLS_VENV:-$target/allantools-venv}"
 work="$(mktemp -d "${TMPDIR:-/tmp}/odocab-allantools.XXXXXX")"
 trap 'rm -rf "$work"' EXIT
 
-if [ ! -x "$venv/bin/python" ]; then
-    python3 -m venv "$venv"
+# Made again when its pip cannot run (a venv moved or half made: its scripts' #! lines
+# name the old place).
+if ! "$venv/bin/pip" --version >/dev/null 2>&1; then
+    python3 -m venv --clear "$venv"
 fi
 # Pinned: the versions this check was written against.
 "$venv/bin/pip" install --quiet --disable-pip-version-check allantools==2024.6 numpy==2.4.6 scipy==1.17.1

@@ -14,8 +14,10 @@ venv="${EVO_VENV:-$target/evo-venv}"
 work="$(mktemp -d "${TMPDIR:-/tmp}/odocab-evo.XXXXXX")"
 trap 'rm -rf "$work"' EXIT
 
-if [ ! -x "$venv/bin/python" ]; then
-    python3 -m venv "$venv"
+# Made again when its pip cannot run (a venv moved or half made: its scripts' #! lines
+# name the old place).
+if ! "$venv/bin/pip" --version >/dev/null 2>&1; then
+    python3 -m venv --clear "$venv"
 fi
 # Pinned: the versions this check was written against (numpy and scipy do the fit, and
 # match the allantools check's).

@@ -26,8 +26,10 @@ finish() {
 }
 trap finish EXIT
 
-if [ ! -x "$venv/bin/python" ]; then
-    python3 -m venv "$venv"
+# Made again when its pip cannot run (a venv moved or half made: its scripts' #! lines
+# name the old place).
+if ! "$venv/bin/pip" --version >/dev/null 2>&1; then
+    python3 -m venv --clear "$venv"
 fi
 # Pinned: the versions this check was written against (evo, numpy, scipy as the evo check;
 # filterpy 1.4.5 is FilterPy's last release).
