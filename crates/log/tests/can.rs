@@ -370,6 +370,10 @@ fn can_mapping_errors_name_the_key() {
     let p = dir.write("empty.toml", "dbc = \"\"\n");
     let e = Mapping::from_file(&p).map(|_| ()).unwrap_err().to_string();
     assert!(e.contains("empty.toml: dbc: names no file"), "{e}");
+    // A DBC name with a newline (the same target): the path it names is shown quoted.
+    let p = dir.write("newline.toml", "dbc = \"Y\\n \"\n");
+    let e = Mapping::from_file(&p).map(|_| ()).unwrap_err().to_string();
+    assert!(e.contains("Y\\n \"") && !e.contains('\n'), "{e}");
     // Time going backwards in the log, with the log's file and line.
     let m = Mapping::from_file(data("run.toml")).unwrap();
     let log = dir.write(
