@@ -166,11 +166,7 @@ mod tests {
     #[test]
     fn a_procedure_added_again_reuses_its_name() {
         let text = "name = \"again\"\n[[step]]\nlabel = \"stop\"\ntasks = [\"stop\"]\n";
-        let d = Description::from_toml(text);
-        let d = match d {
-            Ok(d) => d,
-            Err(e) => panic!("{e}"),
-        };
+        let d = Description::from_toml(text).expect("a procedure");
         let mut first = Catalogue::shipped().expect("shipped");
         let mut second = Catalogue::shipped().expect("shipped");
         let i = first.add(&d).expect("holds");
